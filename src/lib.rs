@@ -1,0 +1,4 @@
+//! tilth: simulation of battery-electric agricultural robots pulling a tine harrow over
+//! deformable soil. `sim` is the pure simulation core.
+
+pub mod sim;
