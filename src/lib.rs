@@ -1,4 +1,5 @@
 //! tilth: simulation of battery-electric agricultural robots pulling a tine harrow over
 //! deformable soil. `sim` is the pure simulation core.
 
+pub mod cli;
 pub mod sim;

@@ -1,1 +1,29 @@
+//! The simulation core: pure (no I/O, no async, no database). It takes a validated
+//! [`Scenario`] and returns an [`Outcome`], reporting progress to an [`Observer`] that may
+//! cancel the run.
+//!
+//! One module per physical subsystem; equations cite their section of `MODEL.md`.
+
+pub mod battery;
+pub mod body;
+pub mod control;
+pub mod energy;
+pub mod engine;
+pub mod kinematics;
+pub mod model;
+pub mod motor_loss;
+pub mod nmc_pack;
+pub mod outcome;
+pub mod powertrain;
+pub mod presets;
+pub mod run;
+pub mod scenario;
+pub mod spec;
+pub mod table;
+pub mod terrain;
+pub mod tine;
 pub mod wheel_soil;
+
+pub use outcome::{FailureReason, Outcome};
+pub use run::{simulate, Flow, Observer, Progress, SimError, Unobserved, MODEL_VERSION};
+pub use scenario::Scenario;

@@ -1,0 +1,330 @@
+//! Running a scenario: the step loop with stop conditions, progress and cancellation, and the
+//! metrics of MODEL §11.
+
+use super::control::CycleReference;
+use super::energy::{kwh_per_ha, EnergyWindow};
+use super::engine::{self, ix, Discrete, State, StepError};
+use super::model::Model;
+use super::outcome::{ConstantSpeed, FailureReason, Outcome, Series};
+use super::scenario::{Scenario, ScenarioError};
+use super::terrain::Terrain;
+
+/// Version of the model's numbers: bump when a change alters results.
+pub const MODEL_VERSION: &str = concat!("tilth ", env!("CARGO_PKG_VERSION"), " (eAgriBot V4 reference model)");
+
+/// How often the observer hears from a run, in steps.
+const PROGRESS_EVERY: u64 = 1000;
+/// Success threshold on the target speed (MODEL §11.3).
+const TARGET_FRACTION: f64 = 0.98;
+
+/// A progress report.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    pub simulated_s: f64,
+    /// Nominal simulated duration of the whole run.
+    pub expected_s: f64,
+}
+
+/// What the caller wants after a progress report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    Continue,
+    Cancel,
+}
+
+/// Receives progress and may cancel the run.
+pub trait Observer {
+    fn progress(&mut self, p: Progress) -> Flow;
+}
+
+/// An observer that never cancels.
+pub struct Unobserved;
+
+impl Observer for Unobserved {
+    fn progress(&mut self, _: Progress) -> Flow {
+        Flow::Continue
+    }
+}
+
+impl<F: FnMut(Progress) -> Flow> Observer for F {
+    fn progress(&mut self, p: Progress) -> Flow {
+        self(p)
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    #[error(transparent)]
+    Invalid(#[from] ScenarioError),
+    #[error("the run was cancelled")]
+    Cancelled,
+}
+
+/// Running means over the constant-speed section.
+#[derive(Default)]
+struct Averages {
+    n: f64,
+    sum: ConstantSpeed,
+    /// Steps with traction control cutting a driven axle, and with a driven axle at full throttle.
+    traction_limited: f64,
+    saturated: f64,
+}
+
+impl Averages {
+    fn add(&mut self, m: &Model, y: &State, d: &Discrete) {
+        let s = &mut self.sum;
+        let cmd = &d.held.commands;
+        let front = m.front_drive.state(y[ix::SPIN_FRONT], cmd.throttle_front, cmd.brake_front);
+        let rear = m.rear_drive.state(y[ix::SPIN_REAR], cmd.throttle_rear, cmd.brake_rear);
+        let last = m.row_count - 1;
+        let tine_x: f64 = d.tine_fx[..m.row_count].iter().sum();
+        let tine_z: f64 = d.tine_fz[..m.row_count].iter().sum();
+        s.speed_kmh += 3.6 * y[ix::VX];
+        s.slip_front += d.slip_front;
+        s.slip_rear += d.slip_rear;
+        s.draft_force_n += d.hook_x;
+        s.tine_force_x_n -= tine_x;
+        s.tine_force_z_n -= tine_z;
+        s.tine_depth_front_m -= d.tine_tip_z[0];
+        s.tine_depth_back_m -= d.tine_tip_z[last];
+        s.rear_tire_bottom_z_m += d.rear_bottom_z;
+        s.harrow_tire_bottom_z_m += d.harrow_bottom_z;
+        s.front_axle_force_x_n += d.front.longitudinal();
+        s.rear_axle_force_x_n += d.rear.longitudinal();
+        s.motor_power_front_kw += front.motor_power_w / 1000.0;
+        s.motor_power_rear_kw += rear.motor_power_w / 1000.0;
+        s.motor_torque_front_nm += front.motor_torque_nm;
+        s.motor_torque_rear_nm += rear.motor_torque_nm;
+        self.n += 1.0;
+        if cmd.limited_front || cmd.limited_rear {
+            self.traction_limited += 1.0;
+        }
+        let full = |driven: bool, throttle: f64| driven && throttle >= 0.999;
+        if full(m.drive.drives_front(), cmd.throttle_front) || full(m.drive.drives_rear(), cmd.throttle_rear) {
+            self.saturated += 1.0;
+        }
+    }
+
+    fn mean(&self) -> Option<ConstantSpeed> {
+        if self.n == 0.0 {
+            return None;
+        }
+        let s = &self.sum;
+        let n = self.n;
+        let front = s.tine_depth_front_m / n;
+        let back = s.tine_depth_back_m / n;
+        Some(ConstantSpeed {
+            speed_kmh: s.speed_kmh / n,
+            slip_front: s.slip_front / n,
+            slip_rear: s.slip_rear / n,
+            draft_force_n: s.draft_force_n / n,
+            tine_force_x_n: s.tine_force_x_n / n,
+            tine_force_z_n: s.tine_force_z_n / n,
+            tine_depth_front_m: front,
+            tine_depth_back_m: back,
+            tine_depth_m: 0.5 * (front + back),
+            rear_tire_bottom_z_m: s.rear_tire_bottom_z_m / n,
+            harrow_tire_bottom_z_m: s.harrow_tire_bottom_z_m / n,
+            front_axle_force_x_n: s.front_axle_force_x_n / n,
+            rear_axle_force_x_n: s.rear_axle_force_x_n / n,
+            motor_power_front_kw: s.motor_power_front_kw / n,
+            motor_power_rear_kw: s.motor_power_rear_kw / n,
+            motor_torque_front_nm: s.motor_torque_front_nm / n,
+            motor_torque_rear_nm: s.motor_torque_rear_nm / n,
+        })
+    }
+}
+
+/// How the loop ended.
+enum End {
+    Completed,
+    TimeLimit,
+    Stalled,
+    NonFinite,
+    OffGrid(String),
+}
+
+/// Validates and runs a scenario.
+pub fn simulate(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Outcome, SimError> {
+    scenario.validate()?;
+    let model = Model::new(scenario);
+    run_model(&model, observer)
+}
+
+/// Runs a prepared model (MODEL §2.5–2.7) and evaluates it (§11).
+pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimError> {
+    let h = m.h;
+    let mut y = engine::initial_state(m);
+    let mut terrain = Terrain::new(
+        m.grid_points,
+        m.grid_resolution,
+        m.virgin,
+        m.multipass,
+        m.initial_exit_index(m.front_wheel.x),
+        m.initial_exit_index(if m.second_pass_rear { m.rear_wheel.x } else { m.front_wheel.x }),
+    );
+    let mut cycle = CycleReference::default();
+    let mut series = m.series_every.map(|every| {
+        let mut s = Series { interval_s: every as f64 * h, ..Default::default() };
+        s.reserve((m.nominal_time_s / h) as usize / every as usize + 2);
+        s
+    });
+    let v_max = m.cycle.speed;
+
+    // Main-cycle bookkeeping (MODEL §11.2, 1-based MATLAB indices i ↔ 0-based steps k = i − 1).
+    let mut main_index: Option<u64> = None; // 0-based step of i_mc
+    let mut baseline: Option<(State, f64)> = None; // state at i_mc − 1 and its mechanical energy
+    let mut distance = 0.0; // trapezoid of v_x from i_mc on
+    let mut previous_speed: Option<f64> = None;
+    let mut constant_started = false;
+    let mut averages = Averages::default();
+    let mut time_to_target: Option<f64> = None;
+    let mut peak_speed: Option<f64> = None;
+    // Stall detection.
+    let mut progress_x = y[ix::X];
+    let mut progress_t = 0.0;
+
+    let mut k: u64 = 0;
+    let end = loop {
+        let t = k as f64 * h;
+        let d = match engine::discrete_step(m, t, &y, &mut terrain, &mut cycle) {
+            Ok(d) => d,
+            Err(StepError::OffGrid(e)) => break End::OffGrid(e.to_string()),
+            Err(StepError::Singular) => break End::NonFinite,
+        };
+
+        // The main cycle: its start index is known once the pre-cycle has ended.
+        if main_index.is_none() {
+            if let Some(t_mc) = cycle.main_start(&m.cycle) {
+                main_index = Some(((t_mc / h).round() as u64).saturating_sub(1).max(k));
+            }
+        }
+        if let (Some(i_mc), None) = (main_index, &baseline) {
+            if k + 1 >= i_mc {
+                baseline = Some((y, engine::mechanical_energy(m, &y)));
+            }
+        }
+        if let Some(i_mc) = main_index {
+            if k >= i_mc {
+                if let Some(prev) = previous_speed {
+                    distance += 0.5 * (prev + y[ix::VX]) * h;
+                }
+                previous_speed = Some(y[ix::VX]);
+                constant_started |= d.reference >= v_max;
+                if constant_started && !cycle.main.triggered() {
+                    averages.add(m, &y, &d);
+                }
+            }
+            let t_mc = cycle.main_start(&m.cycle).unwrap_or(t);
+            if t >= t_mc && !cycle.main.triggered() {
+                let v = y[ix::VX];
+                peak_speed = Some(peak_speed.map_or(v, |p: f64| p.max(v)));
+                if time_to_target.is_none() && v >= TARGET_FRACTION * v_max {
+                    time_to_target = Some(t - t_mc);
+                }
+            }
+        }
+        if let Some(s) = series.as_mut() {
+            if k % m.series_every.unwrap_or(1) == 0 {
+                s.push(&engine::sample(m, t, &y, &d));
+            }
+        }
+
+        // Stop conditions (MODEL §2.7).
+        if cycle.main.end_s.is_some_and(|end| t >= end + m.end_delay_s) {
+            break End::Completed;
+        }
+        if t >= m.time_limit_s {
+            break End::TimeLimit;
+        }
+        if d.reference <= 0.0 || y[ix::X] > progress_x + 0.01 {
+            progress_x = y[ix::X];
+            progress_t = t;
+        } else if t - progress_t > m.stall_timeout_s {
+            break End::Stalled;
+        }
+        if k % PROGRESS_EVERY == 0 && observer.progress(super::run::Progress { simulated_s: t, expected_s: m.nominal_time_s }) == Flow::Cancel {
+            return Err(SimError::Cancelled);
+        }
+
+        let next = engine::ode3(m, t, &y, &d.held);
+        if next.iter().any(|v| !v.is_finite()) {
+            break End::NonFinite;
+        }
+        y = next;
+        k += 1;
+    };
+    let t_last = k as f64 * h;
+
+    // Metrics over the main cycle.
+    let mut outcome = Outcome {
+        success: false,
+        failure_reason: None,
+        failure_detail: None,
+        wh_per_km: None,
+        kwh_per_ha: None,
+        ha_per_charge: None,
+        time_to_target_s: time_to_target,
+        cycle_duration_s: None,
+        main_cycle_energy_wh: None,
+        main_cycle_distance_m: None,
+        regenerated_wh: 0.0,
+        losses_wh_per_km: None,
+        mechanical_energy_change_wh: None,
+        energy_balance_residual: None,
+        peak_speed_kmh: peak_speed.map(|v| 3.6 * v),
+        constant_speed: averages.mean(),
+        simulated_time_s: t_last,
+        p_gain: m.p_gain,
+        model_version: MODEL_VERSION.to_owned(),
+        series,
+    };
+    let finite = !matches!(end, End::NonFinite);
+    if let (Some((start, mech_start)), true, true) = (&baseline, finite, distance > 0.0) {
+        let w = EnergyWindow::between(start, &y, *mech_start, engine::mechanical_energy(m, &y));
+        let wh_per_km = 1000.0 * w.battery_wh / distance;
+        let per_ha = kwh_per_ha(wh_per_km, m.working_width);
+        outcome.wh_per_km = Some(wh_per_km);
+        outcome.kwh_per_ha = Some(per_ha);
+        outcome.ha_per_charge = Some(m.battery.energy_wh() / 1000.0 / per_ha);
+        outcome.main_cycle_energy_wh = Some(w.battery_wh);
+        outcome.main_cycle_distance_m = Some(distance);
+        outcome.regenerated_wh = w.regenerated_wh;
+        outcome.losses_wh_per_km = Some(w.losses_per_km(distance));
+        outcome.mechanical_energy_change_wh = Some(w.mechanical_change_wh);
+        outcome.energy_balance_residual = Some(w.residual());
+        outcome.cycle_duration_s = cycle.main_start(&m.cycle).map(|t_mc| t_last - t_mc);
+    }
+
+    let target = 3.6 * v_max;
+    let (reason, detail) = match end {
+        End::Completed if time_to_target.is_some() => (None, None),
+        End::Completed => {
+            let peak = outcome.peak_speed_kmh.unwrap_or(0.0);
+            let n = averages.n.max(1.0);
+            let detail = |what: &str| Some(format!("reached at most {peak:.2} km/h of the {target:.2} km/h target: {what}"));
+            if averages.traction_limited >= averages.saturated && averages.traction_limited > 0.05 * n {
+                (Some(FailureReason::TractionLimited), detail("traction control was cutting the drive torque"))
+            } else if averages.saturated > 0.05 * n {
+                (Some(FailureReason::TorqueLimited), detail("the motors were at their torque or power limit"))
+            } else {
+                (Some(FailureReason::GainTooLow), detail(&format!("the P gain of {} leaves too large a speed error", m.p_gain)))
+            }
+        }
+        End::TimeLimit | End::Stalled => {
+            let moved = y[ix::MAIN_DISTANCE];
+            if moved < 1.0 {
+                let why = if matches!(end, End::Stalled) { format!("stalled for {} s", m.stall_timeout_s) } else { "ran out of time".to_owned() };
+                (Some(FailureReason::DidNotMove), Some(format!("the robot did not get going ({why}; {:.2} m of the main cycle)", moved.max(0.0))))
+            } else {
+                (Some(FailureReason::TimeLimit), Some(format!("covered {moved:.1} of {} m before the time limit of {:.0} s", m.cycle.distance_m, m.time_limit_s)))
+            }
+        }
+        End::NonFinite => (Some(FailureReason::NonFiniteState), Some(format!("the state became non-finite at t = {t_last:.3} s"))),
+        End::OffGrid(e) => (Some(FailureReason::LeftGroundGrid), Some(e)),
+    };
+    outcome.success = reason.is_none();
+    outcome.failure_reason = reason;
+    outcome.failure_detail = detail;
+    Ok(outcome)
+}
