@@ -78,13 +78,16 @@ pub struct Held {
     pub robot_fx: f64,
     pub robot_fz: f64,
     pub robot_moment: f64,
-    /// Hook point relative to the CoG, harrow-wheel bottom and tine tips relative to the hook.
+    /// Hook point relative to the robot CoG, harrow CoG relative to the hook.
     pub hook_offset: Vec2,
-    pub harrow_wheel_offset: Vec2,
-    pub harrow_fx: f64,
-    pub harrow_damping: f64,
-    pub tine_fx: [f64; MAX_TINE_ROWS],
-    pub tine_tip_offset: [Vec2; MAX_TINE_ROWS],
+    pub harrow_cog_offset: Vec2,
+    /// Harrow-tire and tine forces on the harrow (totals, and moments about its CoG).
+    pub harrow_tire_fx: f64,
+    pub harrow_tire_fz: f64,
+    pub harrow_tire_moment: f64,
+    pub tine_fx: f64,
+    pub tine_fz: f64,
+    pub tine_moment: f64,
 }
 
 /// Everything the discrete part of one step computes, for the outputs.
@@ -200,10 +203,7 @@ pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle:
     let mut tine_fx = [0.0; MAX_TINE_ROWS];
     let mut tine_fz = [0.0; MAX_TINE_ROWS];
     let mut tine_tip_z = [0.0; MAX_TINE_ROWS];
-    let mut tine_tip_offset = [Vec2::default(); MAX_TINE_ROWS];
-    let mut harrow_fx = ha.longitudinal();
-    let mut harrow_fz = ha.vertical();
-    let mut harrow_moment = ha.moment_about(harrow_cog);
+    let (mut rows_fx, mut rows_fz, mut rows_moment) = (0.0, 0.0, 0.0);
     for i in 0..m.row_count {
         let p = &rows[i];
         let g = &m.rows[i];
@@ -219,14 +219,14 @@ pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle:
         if p.tip.z <= 0.0 {
             fz -= m.tine_damping * p.tip_velocity.z;
         }
-        harrow_fx += fx;
-        harrow_fz += fz;
-        harrow_moment += fx * (p.force_point.z - harrow_cog.z) + fz * (harrow_cog.x - p.force_point.x);
+        rows_fx += fx;
+        rows_fz += fz;
+        rows_moment += fx * (p.force_point.z - harrow_cog.z) + fz * (harrow_cog.x - p.force_point.x);
         tine_fx[i] = fx;
         tine_fz[i] = fz;
         tine_tip_z[i] = p.tip.z;
-        tine_tip_offset[i] = p.tip.sub(k);
     }
+    let harrow_tire_moment = ha.moment_about(harrow_cog);
 
     // 7. Driver (MODEL §9).
     let reference = cycle.reference(&m.cycle, t, y[ix::PRE_DISTANCE], y[ix::MAIN_DISTANCE]);
@@ -250,9 +250,9 @@ pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle:
         robot_fx,
         robot_fz,
         robot_moment,
-        harrow_fx,
-        harrow_fz,
-        harrow_moment,
+        harrow_fx: ha.longitudinal() + rows_fx,
+        harrow_fz: ha.vertical() + rows_fz,
+        harrow_moment: harrow_tire_moment + rows_moment,
     }
     .solve()
     .ok_or(StepError::Singular)?;
@@ -284,11 +284,13 @@ pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle:
         robot_fz,
         robot_moment,
         hook_offset,
-        harrow_wheel_offset: harrow_wheel.bottom.sub(k),
-        harrow_fx: ha.longitudinal(),
-        harrow_damping,
-        tine_fx,
-        tine_tip_offset,
+        harrow_cog_offset: harrow_cog.sub(k),
+        harrow_tire_fx: ha.longitudinal(),
+        harrow_tire_fz: ha.vertical(),
+        harrow_tire_moment,
+        tine_fx: rows_fx,
+        tine_fz: rows_fz,
+        tine_moment: rows_moment,
     };
     Ok(Discrete {
         held,
@@ -329,7 +331,7 @@ pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
     d[ix::VZ] = held.a_z;
     d[ix::PITCH] = omega;
     // MODEL §7.2: moment arms follow the continuous CoG position, forces are held.
-    d[ix::OMEGA] = held.alpha + ((y[ix::X] - held.x_k) * held.sum_fz - (y[ix::Z] - held.z_k) * held.sum_fx) / m.pitch_inertia;
+    d[ix::OMEGA] = held.alpha + if m.continuous_pitch_arms { ((y[ix::X] - held.x_k) * held.sum_fz - (y[ix::Z] - held.z_k) * held.sum_fx) / m.pitch_inertia } else { 0.0 };
     d[ix::HARROW_PITCH] = omega_t;
     d[ix::HARROW_OMEGA] = held.alpha_harrow;
 
@@ -362,14 +364,13 @@ pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
     d[ix::BRAKE_LOSS] = -(front.brake_torque_nm * spin_f + rear.brake_torque_nm * spin_r);
     d[ix::AXLE_INPUT] = 2.0 * (held.torque_front * spin_f + held.torque_rear * spin_r);
     d[ix::BODY_POWER] = held.robot_fx * vx + held.robot_fz * vz + held.robot_moment * omega;
+    // Harrow tires and tines as the robot tires: power into the contacts minus the power their
+    // forces and moments deliver to the harrow body (moving with its CoG velocity v_T).
     let v_k = point_velocity(Vec2::new(vx, vz), omega, held.hook_offset);
-    let v_wheel = point_velocity(v_k, omega_t, held.harrow_wheel_offset);
-    d[ix::HARROW_TIRE_LOSS] = 2.0 * held.torque_harrow * spin_h - held.harrow_fx * v_wheel.x + held.harrow_damping * v_wheel.z;
-    let mut tines = 0.0;
-    for (fx, offset) in held.tine_fx.iter().zip(&held.tine_tip_offset) {
-        tines -= fx * point_velocity(v_k, omega_t, *offset).x;
-    }
-    d[ix::TINE_WORK] = tines;
+    let v_t = point_velocity(v_k, omega_t, held.harrow_cog_offset);
+    let harrow_tire_power = held.harrow_tire_fx * v_t.x + held.harrow_tire_fz * v_t.z + held.harrow_tire_moment * omega_t;
+    d[ix::HARROW_TIRE_LOSS] = 2.0 * held.torque_harrow * spin_h - harrow_tire_power;
+    d[ix::TINE_WORK] = -(held.tine_fx * v_t.x + held.tine_fz * v_t.z + held.tine_moment * omega_t);
     d[ix::REGENERATED] = (-front.electrical_power_w).max(0.0) + (-rear.electrical_power_w).max(0.0);
     d
 }

@@ -8,7 +8,7 @@ use super::kinematics::Vec2;
 use super::motor_loss::{self, MotorRating};
 use super::nmc_pack;
 use super::powertrain::{AxleDrive, MotorModel};
-use super::scenario::{Drive, Motor, Scenario, SecondPass, TineAngle};
+use super::scenario::{Drive, Motor, PitchMomentArms, Scenario, SecondPass, TineAngle};
 use super::table::{Table1, Table2};
 use super::terrain::{Cell, MultipassConstants};
 use super::tine::TineSoil;
@@ -100,6 +100,7 @@ pub struct Model {
     pub stall_timeout_s: f64,
     pub reference_tine_angle: bool,
     pub second_pass_rear: bool,
+    pub continuous_pitch_arms: bool,
 }
 
 fn motor_model(m: &Motor) -> MotorModel {
@@ -301,6 +302,7 @@ impl Model {
             stall_timeout_s: s.numerics.stall_timeout_s,
             reference_tine_angle: s.options.tine_angle == TineAngle::Reference,
             second_pass_rear: s.options.second_pass == SecondPass::RearWheel,
+            continuous_pitch_arms: s.options.pitch_moment_arms == PitchMomentArms::Continuous,
         }
     }
 

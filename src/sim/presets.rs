@@ -174,6 +174,7 @@ pub fn options() -> ModelOptions {
         tine_angle: TineAngle::Reference,
         second_pass: SecondPass::FrontWheel,
         traction_control_factor: TractionControlFactor::Monotone,
+        pitch_moment_arms: PitchMomentArms::Held,
     }
 }
 

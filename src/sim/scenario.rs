@@ -320,6 +320,20 @@ pub struct ModelOptions {
     pub tine_angle: TineAngle,
     pub second_pass: SecondPass,
     pub traction_control_factor: TractionControlFactor,
+    pub pitch_moment_arms: PitchMomentArms,
+}
+
+/// MODEL §2.4 item 2 / §7.2: the robot's pitch acceleration within a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PitchMomentArms {
+    /// Held at its t_k value like every other force (the simplification MODEL §2.4 allows). The
+    /// hitch system of §8.3 is solved with this same value, so energy is conserved to round-off.
+    Held,
+    /// Moment arms follow the CoG through the step, as Simulink computes. The hitch system then
+    /// sees a different pitch acceleration than the robot integrates, which leaks about
+    /// 0.12 % of the battery energy per ms of time step.
+    Continuous,
 }
 
 /// D5: the effective tine angle.
