@@ -91,7 +91,7 @@ struct WheelArgs {
     #[arg(long, default_value_t = 1500.0)]
     load_n: f64,
     /// Slip range FROM:TO:STEP.
-    #[arg(long, default_value = "-0.3:0.5:0.05")]
+    #[arg(long, default_value = "-0.3:0.5:0.05", allow_hyphen_values = true)]
     slip: String,
     /// Contact quadrature: trapezoid or gauss_legendre.
     #[arg(long, default_value = "trapezoid")]
@@ -279,7 +279,7 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 
 fn print_summary(s: &sim::Scenario, o: &Outcome, wall: f64) {
     println!(
-        "{:?} on soil c={} Pa φ={}°, set depth {:.3} m, {} km/h, P gain {}",
+        "{} on soil c={} Pa φ={}°, set depth {:.3} m, {} km/h, P gain {}",
         s.robot.drive, s.soil.cohesion_pa, s.soil.friction_angle_deg, s.implement.set_depth_m, s.cycle.speed_kmh, o.p_gain
     );
     match o.failure_reason {
@@ -305,18 +305,107 @@ fn print_summary(s: &sim::Scenario, o: &Outcome, wall: f64) {
     println!("simulated     {:.2} s in {:.3} s wall (real-time factor {:.0})", o.simulated_time_s, wall, o.simulated_time_s / wall);
 }
 
-fn wheel(_a: WheelArgs) -> Result<ExitCode, Failure> {
-    Err(Failure("not yet".into(), 1))
+/// Parses FROM:TO:STEP into the inclusive list of values.
+fn parse_range(text: &str) -> Result<Vec<f64>, Failure> {
+    let bad = || Failure(format!("--slip: expected FROM:TO:STEP with STEP > 0 and FROM <= TO, got \"{text}\""), 2);
+    let parts: Vec<f64> = text.split(':').map(|p| p.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| bad())?;
+    let [from, to, step] = parts[..] else { return Err(bad()) };
+    if !(step > 0.0 && from <= to && from.is_finite() && to.is_finite()) || (to - from) / step > 10_000.0 {
+        return Err(bad());
+    }
+    let n = ((to - from) / step + 1e-9).floor() as usize;
+    Ok((0..=n).map(|i| from + step * i as f64).collect())
+}
+
+fn wheel(a: WheelArgs) -> Result<ExitCode, Failure> {
+    let soil = presets::soil(&a.soil).ok_or_else(|| Failure(format!("--soil: unknown preset \"{}\"; known: {}", a.soil, presets::SOILS.join(", ")), 2))?;
+    for (flag, v) in [("--radius-m", a.radius_m), ("--width-m", a.width_m), ("--load-n", a.load_n)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(Failure(format!("{flag}: must be a positive number, got {v}"), 2));
+        }
+    }
+    let quadrature: sim::wheel_soil::Quadrature = serde_json::from_value(json!(a.quadrature))
+        .map_err(|_| Failure(format!("--quadrature: expected trapezoid or gauss_legendre, got \"{}\"", a.quadrature), 2))?;
+    let rule = sim::wheel_soil::Rule::new(quadrature, 2.0);
+    let model_soil = sim::model::contact_soil(&soil);
+    let constants = sim::model::tire_constants(&soil);
+    let points: Vec<Value> = parse_range(&a.slip)?
+        .into_iter()
+        .map(|s| match sim::wheel_soil::sinkage_at_load(a.load_n, s, a.radius_m, a.width_m, &model_soil, &constants, &rule) {
+            Some(p) => json!({
+                "slip": s,
+                "sinkage_m": -p.sinkage_m,
+                "force_x_n": p.forces.f_sigma_x + p.forces.f_tau_x,
+                "torque_nm": p.forces.torque_nm,
+                "force_z_n": p.forces.f_sigma_z + p.forces.f_tau_z,
+            }),
+            None => json!({"slip": s, "sinkage_m": null, "force_x_n": null, "torque_nm": null, "force_z_n": null}),
+        })
+        .collect();
+    if a.json {
+        let out = json!({"soil": a.soil, "radius_m": a.radius_m, "width_m": a.width_m, "load_n": a.load_n, "points": points});
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("single wheel R = {} m, b = {} m, load {} N on {}", a.radius_m, a.width_m, a.load_n, a.soil);
+    println!("{:>8} {:>12} {:>12} {:>12}", "slip", "sinkage [m]", "F_x [N]", "torque [N·m]");
+    for p in &points {
+        let f = |k: &str, d: usize| p[k].as_f64().map_or_else(|| "sinks".to_owned(), |v| format!("{v:.d$}"));
+        println!("{:>8} {:>12} {:>12} {:>12}", f("slip", 3), f("sinkage_m", 5), f("force_x_n", 2), f("torque_nm", 2));
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn list_presets(a: PresetsArgs) -> Result<ExitCode, Failure> {
+    let map = |names: &[&str], f: &dyn Fn(&str) -> Value| -> serde_json::Map<String, Value> { names.iter().map(|n| (n.to_string(), f(n))).collect() };
+    let limits = map(&presets::ROBOTS, &|r| {
+        Value::Object(map(&presets::SOILS, &|s| {
+            let (front, rear) = presets::slip_limits(r, s).expect("every preset pair has limits");
+            json!({"slip_limit_front": front, "slip_limit_rear": rear})
+        }))
+    });
+    let all = json!({
+        "robots": map(&presets::ROBOTS, &|n| serde_json::to_value(presets::robot(n)).expect("serializes")),
+        "soils": map(&presets::SOILS, &|n| serde_json::to_value(presets::soil(n)).expect("serializes")),
+        "implements": map(&presets::IMPLEMENTS, &|n| serde_json::to_value(presets::implement(n)).expect("serializes")),
+        "cycles": map(&presets::CYCLES, &|n| serde_json::to_value(presets::cycle(n)).expect("serializes")),
+        "traction_control_limits": limits,
+        "scenarios": map(&presets::SCENARIOS, &|n| presets::scenario(n).expect("listed")),
+        "numerics": serde_json::to_value(presets::numerics()).expect("serializes"),
+        "options": serde_json::to_value(presets::options()).expect("serializes"),
+    });
     if a.json {
-        let robots: serde_json::Map<String, Value> = presets::ROBOTS.iter().map(|n| (n.to_string(), serde_json::to_value(presets::robot(n)).unwrap())).collect();
-        let soils: serde_json::Map<String, Value> = presets::SOILS.iter().map(|n| (n.to_string(), serde_json::to_value(presets::soil(n)).unwrap())).collect();
-        println!("{}", serde_json::to_string_pretty(&json!({"robots": robots, "soils": soils}))?);
+        println!("{}", serde_json::to_string_pretty(&all)?);
         return Ok(ExitCode::SUCCESS);
     }
-    println!("robots: {}", presets::ROBOTS.join(", "));
-    println!("soils: {}", presets::SOILS.join(", "));
+    println!("robots (\"robot\": NAME)");
+    for n in presets::ROBOTS {
+        let r = presets::robot(n).expect("listed");
+        println!(
+            "  {n:<6} {}, {} kg, {:.0} % of the weight on the front axle, motor {} N·m / {} kW{}",
+            r.drive,
+            r.mass_kg,
+            100.0 * r.front_weight_fraction,
+            r.motor.max_torque_nm,
+            r.motor.max_power_kw,
+            if r.drive == sim::scenario::Drive::Awd { " per axle" } else { "" }
+        );
+    }
+    println!("soils (\"soil\": NAME), each with its own traction-control slip limits");
+    for n in presets::SOILS {
+        let s = presets::soil(n).expect("listed");
+        println!("  {n:<12} c = {} Pa, φ = {}°, k_c = {}, k_φ = {}, k = {} m, γ = {} N/m³", s.cohesion_pa, s.friction_angle_deg, s.cohesive_modulus, s.frictional_modulus, s.shear_modulus_m, s.unit_weight_n_m3);
+    }
+    for n in presets::IMPLEMENTS {
+        let i = presets::implement(n).expect("listed");
+        let tines: u32 = i.tine_rows.iter().map(|r| r.tines).sum();
+        println!("implement (default) {n}: {} kg, {} rows, {tines} tines, set depth {} m, {} m wide", i.mass_kg, i.tine_rows.len(), i.set_depth_m, i.working_width_m);
+    }
+    for n in presets::CYCLES {
+        let c = presets::cycle(n).expect("listed");
+        println!("cycle (default) {n}: {} km/h over {} m, after a {} km/h pre-cycle of {} m", c.speed_kmh, c.distance_m, c.pre_cycle.speed_kmh, c.pre_cycle.distance_m);
+    }
+    println!("scenarios (\"preset\": NAME): {}", presets::SCENARIOS.join(", "));
+    println!("`tilth presets --json` prints every field.");
     Ok(ExitCode::SUCCESS)
 }

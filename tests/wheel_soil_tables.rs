@@ -1,16 +1,16 @@
 //! MODEL §4.13: the wheel–soil reference tables, to 0.1 %.
 
 use std::f64::consts::PI;
-use tilth::sim::wheel_soil::{contact_forces, ContactSoil, Quadrature, TireConstants};
+use tilth::sim::wheel_soil::{contact_forces, sinkage_at_load, ContactSoil, Rule, TireConstants};
 
 fn sandy() -> ContactSoil {
-    ContactSoil { cohesion_pa: 3300.0, cohesive_modulus: 24.45, frictional_modulus: 96.34, friction_angle_rad: 33.7 * PI / 180.0, shear_modulus_m: 0.0076, unit_weight_n_m3: 15196.0 }
+    ContactSoil::new(3300.0, 24.45, 96.34, 33.7 * PI / 180.0, 0.0076, 15196.0)
 }
 fn clayey() -> ContactSoil {
-    ContactSoil { cohesion_pa: 6100.0, cohesive_modulus: 4.43, frictional_modulus: 87.60, friction_angle_rad: 26.6 * PI / 180.0, shear_modulus_m: 0.0037, unit_weight_n_m3: 16324.0 }
+    ContactSoil::new(6100.0, 4.43, 87.60, 26.6 * PI / 180.0, 0.0037, 16324.0)
 }
 fn constants() -> TireConstants {
-    TireConstants { c0: 0.4, c1: 0.2, n0: 0.8, n1: 0.6, exit_angle_rad: -PI / 180.0, theta_m_max: 0.9, slip_tolerance: 0.1, blend_exponent: 3.0, points_per_degree: 2.0 }
+    TireConstants { c0: 0.4, c1: 0.2, n0: 0.8, n1: 0.6, exit_angle_rad: -PI / 180.0, theta_m_max: 0.9, slip_tolerance: 0.1, blend_exponent: 3.0 }
 }
 
 #[test]
@@ -38,7 +38,7 @@ fn robot_tire_table() {
     let mut worst = 0.0f64;
     for (soil, s, expected) in rows {
         let soil_p = if *soil == "sandy" { sandy() } else { clayey() };
-        let f = contact_forces(-0.03, *s, 2.0, 0.3175, 0.2032, &soil_p, &constants(), Quadrature::Trapezoid);
+        let f = contact_forces(-0.03, *s, 2.0, 0.3175, 0.2032, &soil_p, &constants(), &Rule::Trapezoid { points_per_degree: 2.0 });
         let got = [f.torque_nm, f.f_sigma_z, f.f_sigma_x, f.f_tau_z, f.f_tau_x, f.psi_sigma, f.psi_tau];
         for (g, e) in got.iter().zip(expected) {
             let rel = (g - e).abs() / e.abs();
@@ -47,4 +47,78 @@ fn robot_tire_table() {
         }
     }
     assert!(worst < 1e-3, "worst relative error {worst}");
+}
+
+/// MODEL §4.13, constant vertical load 1500 N per tire: sinkage and net F_x.
+#[test]
+fn constant_load_table() {
+    let rows: &[(f64, f64, f64, f64, f64)] = &[
+        (-0.30, -0.05648, -990.76, -0.05813, -797.95),
+        (-0.10, -0.03495, -345.99, -0.03906, -297.37),
+        (0.00, -0.03260, 127.35, -0.03745, 317.97),
+        (0.10, -0.03531, 457.35, -0.04068, 478.41),
+        (0.20, -0.03885, 553.49, -0.04477, 492.93),
+        (0.30, -0.04297, 576.75, -0.04934, 486.37),
+        (0.50, -0.05267, 558.29, -0.05984, 456.57),
+    ];
+    let rule = Rule::Trapezoid { points_per_degree: 2.0 };
+    for &(s, h_sandy, fx_sandy, h_clayey, fx_clayey) in rows {
+        for (soil, h_want, fx_want) in [(sandy(), h_sandy, fx_sandy), (clayey(), h_clayey, fx_clayey)] {
+            let p = sinkage_at_load(1500.0, s, 0.3175, 0.2032, &soil, &constants(), &rule).expect("carries 1500 N");
+            let fz = p.forces.f_sigma_z + p.forces.f_tau_z;
+            assert!((fz - 1500.0).abs() < 1e-6, "load {fz}");
+            let fx = p.forces.f_sigma_x + p.forces.f_tau_x;
+            // h is given to 5 decimals (±5e-6 m); F_x to 0.1 %.
+            assert!((p.sinkage_m - h_want).abs() <= 6e-6, "s={s}: h {} vs {h_want}", p.sinkage_m);
+            assert!((fx - fx_want).abs() / fx_want.abs() < 1e-3, "s={s}: Fx {fx} vs {fx_want}");
+        }
+    }
+}
+
+/// MODEL §4.13, harrow tire (R = 0.2921 m, w = 0.1778 m) at h = −0.03 m, to 0.1 %.
+#[test]
+fn harrow_tire_table() {
+    let rows: &[(&str, f64, [f64; 7])] = &[
+        ("sandy", -0.10, [-8.054, 1018.195, -208.169, 9.416, -29.451, 0.20167, -0.01745]),
+        ("sandy", 0.00, [92.082, 1074.330, -229.623, 59.042, 308.051, 0.21057, 0.18937]),
+        ("sandy", 0.10, [148.167, 923.250, -199.154, 94.836, 495.726, 0.21245, 0.18902]),
+        ("clayey", -0.10, [-6.949, 835.355, -167.336, 16.618, -26.841, 0.19770, -0.01745]),
+        ("clayey", 0.00, [106.234, 853.236, -182.367, 68.913, 355.046, 0.21057, 0.19171]),
+        ("clayey", 0.10, [135.949, 733.247, -158.169, 90.861, 453.756, 0.21245, 0.19763]),
+    ];
+    for (soil, s, expected) in rows {
+        let soil_p = if *soil == "sandy" { sandy() } else { clayey() };
+        let f = contact_forces(-0.03, *s, 2.0, 0.2921, 0.1778, &soil_p, &constants(), &Rule::Trapezoid { points_per_degree: 2.0 });
+        let got = [f.torque_nm, f.f_sigma_z, f.f_sigma_x, f.f_tau_z, f.f_tau_x, f.psi_sigma, f.psi_tau];
+        for (g, e) in got.iter().zip(expected) {
+            assert!((g - e).abs() / e.abs() < 1e-3, "{soil} s={s}: got {g} expected {e}");
+        }
+    }
+}
+
+/// The Gauss–Legendre rule agrees with a converged (2000 points per degree) trapezoid to
+/// 0.1 % of the vertical load over the driving range, and is at least as close as the
+/// reference rule there.
+#[test]
+fn gauss_rule_matches_a_converged_integral() {
+    let fine = Rule::Trapezoid { points_per_degree: 2000.0 };
+    let reference = Rule::Trapezoid { points_per_degree: 2.0 };
+    let gauss = Rule::gauss(tilth::sim::wheel_soil::GAUSS_NODES);
+    for soil in [sandy(), clayey()] {
+        for h in [-0.015, -0.03, -0.05, -0.08] {
+            for s in [-0.1, -0.05, 0.0, 0.05, 0.1, 0.2, 0.4] {
+                let e = contact_forces(h, s, 2.0, 0.3175, 0.2032, &soil, &constants(), &fine);
+                let load = e.f_sigma_z + e.f_tau_z;
+                let err = |r: &Rule| {
+                    let f = contact_forces(h, s, 2.0, 0.3175, 0.2032, &soil, &constants(), r);
+                    let dz = (f.f_sigma_z + f.f_tau_z - load).abs();
+                    let dx = (f.f_sigma_x + f.f_tau_x - e.f_sigma_x - e.f_tau_x).abs();
+                    let dt = (f.torque_nm - e.torque_nm).abs() / 0.3175;
+                    dz.max(dx).max(dt) / load
+                };
+                assert!(err(&gauss) < 1e-3, "h={h} s={s}: {}", err(&gauss));
+                assert!(err(&gauss) <= err(&reference).max(2e-4), "h={h} s={s}");
+            }
+        }
+    }
 }

@@ -128,7 +128,7 @@ impl From<OffGrid> for StepError {
 /// Per-tire forces of one instance with its rules applied (MODEL §4, §4.10).
 #[allow(clippy::too_many_arguments)]
 fn tire(m: &Model, instance: TireInstance, h: f64, slip: f64, speed: f64, spin: f64, radius: f64, width: f64, soil: &super::wheel_soil::ContactSoil) -> ContactForces {
-    let mut f = contact_forces(h, slip, speed, radius, width, soil, &m.tire, m.quadrature);
+    let mut f = contact_forces(h, slip, speed, radius, width, soil, &m.tire, &m.rule);
     let low_speed_factor = match instance {
         TireInstance::Front => m.drive != Drive::Fwd,
         TireInstance::Rear => m.drive == Drive::Fwd,
@@ -182,12 +182,7 @@ pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle:
 
     // 3. Ground reads (MODEL §6.3): rut height and rut soil under the rear wheel.
     let rut = terrain.rear.mean_round(rear.bottom.x - m.radius, rear.bottom.x + m.radius)?;
-    let rear_soil = super::wheel_soil::ContactSoil {
-        cohesion_pa: rut.cohesion_pa,
-        unit_weight_n_m3: rut.unit_weight_n_m3,
-        shear_modulus_m: rut.shear_modulus_m,
-        ..m.soil
-    };
+    let rear_soil = m.soil.with_rut(rut.cohesion_pa, rut.unit_weight_n_m3, rut.shear_modulus_m);
 
     // 4.–5. Tire forces, damping and application points (MODEL §4, §7.3, §8.2).
     let tf = tire(m, TireInstance::Front, front.bottom.z, slip_front, speed, spin_f, m.radius, m.width, &m.soil);

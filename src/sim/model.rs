@@ -8,11 +8,11 @@ use super::kinematics::Vec2;
 use super::motor_loss::{self, MotorRating};
 use super::nmc_pack;
 use super::powertrain::{AxleDrive, MotorModel};
-use super::scenario::{Drive, Motor, PitchMomentArms, Scenario, SecondPass, TineAngle};
+use super::scenario::{Drive, Motor, PitchMomentArms, Scenario, SecondPass, Soil, TineAngle};
 use super::table::{Table1, Table2};
 use super::terrain::{Cell, MultipassConstants};
 use super::tine::TineSoil;
-use super::wheel_soil::{ContactSoil, Quadrature, TireConstants};
+use super::wheel_soil::{ContactSoil, Rule, TireConstants};
 
 /// Gravity [m/s²] (MODEL §1.3).
 pub const G: f64 = 9.81;
@@ -93,7 +93,7 @@ pub struct Model {
     pub traction: TractionControl,
     // Numerics and options.
     pub h: f64,
-    pub quadrature: Quadrature,
+    pub rule: Rule,
     pub grid_points: usize,
     pub grid_resolution: f64,
     pub series_every: Option<u64>,
@@ -120,6 +120,33 @@ fn motor_model(m: &Motor) -> MotorModel {
         }
     };
     MotorModel { torque_curve, efficiency }
+}
+
+/// The wheel–soil view of a scenario soil (virgin).
+pub fn contact_soil(soil: &Soil) -> ContactSoil {
+    ContactSoil::new(
+        soil.cohesion_pa,
+        soil.cohesive_modulus,
+        soil.frictional_modulus,
+        soil.friction_angle_deg.to_radians(),
+        soil.shear_modulus_m,
+        soil.unit_weight_n_m3,
+    )
+}
+
+/// The tire constants of a scenario soil (MODEL §1.4).
+pub fn tire_constants(soil: &Soil) -> TireConstants {
+    let k = &soil.contact;
+    TireConstants {
+        c0: k.c0,
+        c1: k.c1,
+        n0: k.n0,
+        n1: k.n1,
+        exit_angle_rad: k.exit_angle_deg.to_radians(),
+        theta_m_max: k.theta_m_max_factor,
+        slip_tolerance: k.skid_blend_width,
+        blend_exponent: k.skid_blend_exponent,
+    }
 }
 
 impl Model {
@@ -186,26 +213,8 @@ impl Model {
             };
         }
 
-        let contact_soil = ContactSoil {
-            cohesion_pa: soil.cohesion_pa,
-            cohesive_modulus: soil.cohesive_modulus,
-            frictional_modulus: soil.frictional_modulus,
-            friction_angle_rad: soil.friction_angle_deg * deg,
-            shear_modulus_m: soil.shear_modulus_m,
-            unit_weight_n_m3: soil.unit_weight_n_m3,
-        };
-        let k = &soil.contact;
-        let tire = TireConstants {
-            c0: k.c0,
-            c1: k.c1,
-            n0: k.n0,
-            n1: k.n1,
-            exit_angle_rad: k.exit_angle_deg * deg,
-            theta_m_max: k.theta_m_max_factor,
-            slip_tolerance: k.skid_blend_width,
-            blend_exponent: k.skid_blend_exponent,
-            points_per_degree: s.numerics.trapezoid_points_per_degree,
-        };
+        let contact_soil = contact_soil(soil);
+        let tire = tire_constants(soil);
 
         // MODEL §2.6: derived cycle constants.
         let c = &s.cycle;
@@ -295,7 +304,7 @@ impl Model {
                 awd_rear_bias: s.controller.awd_rear_bias,
             },
             h,
-            quadrature: s.numerics.quadrature,
+            rule: Rule::new(s.numerics.quadrature, s.numerics.trapezoid_points_per_degree),
             grid_points,
             grid_resolution: s.numerics.ground_resolution_m,
             series_every: s.numerics.series_interval_s.map(|dt| ((dt / h).round() as u64).max(1)),

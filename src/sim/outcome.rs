@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FailureReason {
-    /// The robot never got going: it travelled less than 1 m of the main cycle, or stalled
-    /// before it.
+    /// The robot never got going: it did not finish the cycle and travelled less than 1 m of it
+    /// or never exceeded 10 % of the target speed.
     DidNotMove,
     /// It completed the cycle below 98 % of the target speed while traction control was cutting
     /// the driven axles' torque.

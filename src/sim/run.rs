@@ -16,6 +16,8 @@ pub const MODEL_VERSION: &str = concat!("tilth ", env!("CARGO_PKG_VERSION"), " (
 const PROGRESS_EVERY: u64 = 1000;
 /// Success threshold on the target speed (MODEL §11.3).
 const TARGET_FRACTION: f64 = 0.98;
+/// A run that never exceeds this fraction of the target speed "did not move".
+const DID_NOT_MOVE_FRACTION: f64 = 0.1;
 
 /// A progress report.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -313,9 +315,11 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
         }
         End::TimeLimit | End::Stalled => {
             let moved = y[ix::MAIN_DISTANCE];
-            if moved < 1.0 {
+            // Creeping at a few per cent of the target (a wheel spinning in its own hole) counts as
+            // not moving, as the study reports it.
+            if moved < 1.0 || peak_speed.unwrap_or(0.0) < DID_NOT_MOVE_FRACTION * v_max {
                 let why = if matches!(end, End::Stalled) { format!("stalled for {} s", m.stall_timeout_s) } else { "ran out of time".to_owned() };
-                (Some(FailureReason::DidNotMove), Some(format!("the robot did not get going ({why}; {:.2} m of the main cycle)", moved.max(0.0))))
+                (Some(FailureReason::DidNotMove), Some(format!("the robot did not get going ({why}; {:.2} m of the main cycle, at most {:.2} km/h)", moved.max(0.0), 3.6 * peak_speed.unwrap_or(0.0))))
             } else {
                 (Some(FailureReason::TimeLimit), Some(format!("covered {moved:.1} of {} m before the time limit of {:.0} s", m.cycle.distance_m, m.time_limit_s)))
             }

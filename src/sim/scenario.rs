@@ -35,6 +35,16 @@ pub enum Drive {
     Awd,
 }
 
+impl std::fmt::Display for Drive {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Drive::Rwd => "RWD",
+            Drive::Fwd => "FWD",
+            Drive::Awd => "AWD",
+        })
+    }
+}
+
 impl Drive {
     pub fn drives_front(self) -> bool {
         matches!(self, Drive::Fwd | Drive::Awd)

@@ -71,7 +71,8 @@ pub fn resolve(spec: &Value) -> Result<Scenario, ScenarioError> {
     let soil = take(soil.map(|(s, _)| s), &mut errors);
     let implement = take(implement.map(|(i, _)| i), &mut errors);
     let cycle = take(cycle.map(|(c, _)| c), &mut errors);
-    let controller = take(controller, &mut errors);
+    // Without a robot and a soil the controller's missing limits would only repeat that error.
+    let controller = if robot.is_some() && soil.is_some() { take(controller, &mut errors) } else { None };
     let numerics = take(numerics, &mut errors);
     let options = take(options, &mut errors);
     let (Some(robot), Some(soil), Some(implement), Some(cycle), Some(controller), Some(numerics), Some(options)) =
@@ -170,11 +171,10 @@ fn parse<T: DeserializeOwned>(name: &str, value: Value) -> Result<T, FieldError>
                 "is required".into()
             };
         }
-        // serde says "unknown field `x`, expected ..." at the parent; name the field itself.
+        // serde_path_to_error already ends the path with the unknown key.
         if let Some(rest) = reason.strip_prefix("unknown field `") {
-            if let Some((unknown, expected)) = rest.split_once('`') {
-                field = format!("{field}.{unknown}");
-                reason = format!("unknown field{expected}").replace("field, expected", "field; expected");
+            if let Some((_, expected)) = rest.split_once('`') {
+                reason = format!("unknown field{}", expected.replacen(", expected", "; expected", 1));
             }
         }
         FieldError::new(field, reason)

@@ -19,6 +19,29 @@ pub struct ContactSoil {
     pub friction_angle_rad: f64,
     pub shear_modulus_m: f64,
     pub unit_weight_n_m3: f64,
+    /// tan φ and β₀ = tan(45° − φ/2), derived once from the friction angle.
+    tan_phi: f64,
+    beta0: f64,
+}
+
+impl ContactSoil {
+    pub fn new(cohesion_pa: f64, cohesive_modulus: f64, frictional_modulus: f64, friction_angle_rad: f64, shear_modulus_m: f64, unit_weight_n_m3: f64) -> Self {
+        ContactSoil {
+            cohesion_pa,
+            cohesive_modulus,
+            frictional_modulus,
+            friction_angle_rad,
+            shear_modulus_m,
+            unit_weight_n_m3,
+            tan_phi: friction_angle_rad.tan(),
+            beta0: (PI / 4.0 - friction_angle_rad / 2.0).tan(),
+        }
+    }
+
+    /// The same soil with the cohesion, unit weight and shear modulus a rut has (MODEL §6.3).
+    pub fn with_rut(&self, cohesion_pa: f64, unit_weight_n_m3: f64, shear_modulus_m: f64) -> Self {
+        ContactSoil { cohesion_pa, unit_weight_n_m3, shear_modulus_m, ..*self }
+    }
 }
 
 /// Soil-independent tire constants (MODEL §1.4, the paper's Table 5 and `params2`).
@@ -36,8 +59,6 @@ pub struct TireConstants {
     pub slip_tolerance: f64,
     /// Blend exponent p (3).
     pub blend_exponent: f64,
-    /// Trapezoid points per degree of contact arc (2).
-    pub points_per_degree: f64,
 }
 
 /// How the contact-stress integrals of MODEL §4.8 are evaluated.
@@ -46,7 +67,8 @@ pub struct TireConstants {
 pub enum Quadrature {
     /// The reference rule: trapezoid over ⌈2·(ϑ_e[°] + 1)⌉ equally spaced points.
     Trapezoid,
-    /// Gauss–Legendre, 8 nodes on each side of ϑ_m (the kink of the stress profile).
+    /// Gauss–Legendre on each side of ϑ_m (the kink of the stress profile), with the endpoint
+    /// singularities removed by a square-root substitution.
     #[default]
     GaussLegendre,
 }
@@ -90,10 +112,9 @@ pub fn entry_angle(h: f64, radius: f64) -> f64 {
 }
 
 /// Angle of maximum normal stress ϑ_m and the blend weight C_0 (MODEL §4.3).
-fn theta_m(slip: f64, entry_angle: f64, phi: f64, k: &TireConstants) -> (f64, f64) {
+fn theta_m(slip: f64, entry_angle: f64, beta0: f64, k: &TireConstants) -> (f64, f64) {
     let abs_s = slip.abs();
     let beta1 = 1.0 / (1.0 + abs_s);
-    let beta0 = (PI / 4.0 - phi / 2.0).tan();
     let slip_value = (k.c0 + k.c1 * abs_s).min(k.theta_m_max) * entry_angle;
     let a = beta0 / (1.0 + beta1);
     let skid_value = (2.0
@@ -114,8 +135,7 @@ impl Profile {
     fn new(h: f64, slip: f64, radius: f64, width: f64, soil: &ContactSoil, k: &TireConstants) -> Self {
         let entry_angle = entry_angle(h, radius);
         let exit_angle = k.exit_angle_rad;
-        let phi = soil.friction_angle_rad;
-        let (theta_m, c_blend) = theta_m(slip, entry_angle, phi, k);
+        let (theta_m, c_blend) = theta_m(slip, entry_angle, soil.beta0, k);
         let abs_slip = slip.abs();
         // MODEL §4.5: arc length of the contact, sinkage exponent, stiffness prefactor.
         let contact_length = (entry_angle - exit_angle) * radius;
@@ -142,8 +162,15 @@ impl Profile {
             sin_e,
             cos_e,
             sin_m,
-            tan_phi: phi.tan(),
+            tan_phi: soil.tan_phi,
         }
+    }
+
+    /// Normal stress σ = K·base^n for base = cos(ϑ or its rear-region image) − cos ϑ_e (MODEL §4.6).
+    #[inline]
+    fn stress_from_base(&self, base: f64) -> f64 {
+        // Round-off can leave `base` a hair below zero at ϑ_e; the stress there is zero.
+        if base <= 0.0 { 0.0 } else { self.stiffness * (self.n * base.ln()).exp() }
     }
 
     /// Normal stress σ(ϑ) (MODEL §4.6); `cos_t` = cos ϑ.
@@ -152,13 +179,12 @@ impl Profile {
         let base = if theta >= self.theta_m {
             cos_t - self.cos_e
         } else {
-            let mapped = self.entry_angle
-                - (theta - self.exit_angle) / (self.theta_m - self.exit_angle)
-                    * (self.entry_angle - self.theta_m);
-            mapped.cos() - self.cos_e
+            // The rear region maps [ϑ_b, ϑ_m] linearly onto [ϑ_e, ϑ_m].
+            let image = self.entry_angle
+                - (theta - self.exit_angle) / (self.theta_m - self.exit_angle) * (self.entry_angle - self.theta_m);
+            image.cos() - self.cos_e
         };
-        // Round-off can leave `base` a hair below zero at ϑ_e; the stress there is zero.
-        if base <= 0.0 { 0.0 } else { self.stiffness * base.powf(self.n) }
+        self.stress_from_base(base)
     }
 
     /// Shear displacement j(ϑ) (MODEL §4.7); `sin_t` = sin ϑ.
@@ -184,15 +210,12 @@ impl Profile {
         }
     }
 
-    /// Integrands at ϑ: (σ, τ) (MODEL §4.6–4.8).
+    /// Shear stress τ(ϑ) for normal stress σ (MODEL §4.8).
     #[inline]
-    fn stresses(&self, theta: f64, sin_t: f64, cos_t: f64, radius: f64, soil: &ContactSoil, k: &TireConstants) -> (f64, f64) {
-        let sigma = self.normal_stress(theta, cos_t);
+    fn shear_stress(&self, theta: f64, sin_t: f64, sigma: f64, radius: f64, soil: &ContactSoil, k: &TireConstants) -> f64 {
         let tau_max = soil.cohesion_pa + sigma * self.tan_phi;
         let j = self.shear_displacement(theta, sin_t, radius, k);
-        let tau = (tau_max * (1.0 - (-j / soil.shear_modulus_m).exp()))
-            .clamp(-tau_max.abs(), tau_max.abs());
-        (sigma, tau)
+        (tau_max * (1.0 - (-j / soil.shear_modulus_m).exp())).clamp(-tau_max.abs(), tau_max.abs())
     }
 }
 
@@ -217,21 +240,65 @@ impl Sums {
     }
 }
 
-/// Gauss–Legendre nodes and weights on [−1, 1], 8 points.
-const GL8: [(f64, f64); 8] = [
-    (-0.960_289_856_497_536_2, 0.101_228_536_290_376_26),
-    (-0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
-    (-0.525_532_409_916_329_0, 0.313_706_645_877_887_3),
-    (-0.183_434_642_495_649_8, 0.362_683_783_378_362_0),
-    (0.183_434_642_495_649_8, 0.362_683_783_378_362_0),
-    (0.525_532_409_916_329_0, 0.313_706_645_877_887_3),
-    (0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
-    (0.960_289_856_497_536_2, 0.101_228_536_290_376_26),
-];
+/// Gauss–Legendre nodes and weights on [−1, 1] for `n` points (Newton iteration on the
+/// Legendre polynomial; Golub–Welsch gives the same to round-off).
+pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    let mut rule = Vec::with_capacity(n);
+    for i in 0..n {
+        // Initial guess (Tricomi), then Newton on P_n.
+        let mut x = -(PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut dp = 0.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=n {
+                let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            let pn = if n == 0 { 1.0 } else { p1 };
+            let pn1 = if n == 1 { 1.0 } else { p0 };
+            dp = n as f64 * (x * pn - pn1) / (x * x - 1.0);
+            let dx = pn / dp;
+            x -= dx;
+            if dx.abs() < 1e-16 {
+                break;
+            }
+        }
+        rule.push((x, 2.0 / ((1.0 - x * x) * dp * dp)));
+    }
+    rule
+}
+
+/// Nodes per side of ϑ_m of the Gauss–Legendre rule.
+pub const GAUSS_NODES: usize = 6;
+
+/// A prepared quadrature rule for the contact integrals.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Rule {
+    /// Trapezoid over ⌈points_per_degree·(ϑ_e − ϑ_b)[°]⌉ points (MODEL §4.4).
+    Trapezoid { points_per_degree: f64 },
+    /// Gauss–Legendre on each side of ϑ_m in the variable u with ϑ = ϑ_end ∓ Δ·u², which
+    /// removes the (cos ϑ − cos ϑ_e)^n endpoint singularity of both stress branches.
+    Gauss { nodes: Vec<(f64, f64)> },
+}
+
+impl Rule {
+    pub fn new(q: Quadrature, points_per_degree: f64) -> Rule {
+        match q {
+            Quadrature::Trapezoid => Rule::Trapezoid { points_per_degree },
+            Quadrature::GaussLegendre => Rule::gauss(GAUSS_NODES),
+        }
+    }
+    pub fn gauss(n: usize) -> Rule {
+        // Map [−1, 1] to u ∈ [0, 1].
+        Rule::Gauss { nodes: gauss_legendre(n).into_iter().map(|(x, w)| (0.5 * (x + 1.0), 0.5 * w)).collect() }
+    }
+}
 
 /// Stress resultants of one tire at sinkage coordinate `h` (negative = in the soil) and slip
 /// `slip` (MODEL §4.1–4.9, without the post-processing rules of §4.10).
 /// `speed` is the robot CoG speed, used only for the low-speed scaling of the angles (§4.9).
+#[allow(clippy::too_many_arguments)]
 pub fn contact_forces(
     h: f64,
     slip: f64,
@@ -240,7 +307,7 @@ pub fn contact_forces(
     width: f64,
     soil: &ContactSoil,
     k: &TireConstants,
-    quadrature: Quadrature,
+    rule: &Rule,
 ) -> ContactForces {
     // MODEL §4.1: no contact.
     if h >= 0.0 {
@@ -248,31 +315,37 @@ pub fn contact_forces(
     }
     let p = Profile::new(h, slip, radius, width, soil, k);
     let mut sums = Sums::default();
-    match quadrature {
-        Quadrature::Trapezoid => {
-            // MODEL §4.4: N points from ϑ_b to ϑ_e inclusive, trapezoid weights.
-            let n_points = (k.points_per_degree * (p.entry_angle - p.exit_angle) / DEG).ceil() as usize;
-            let n_points = n_points.max(2);
+    match rule {
+        Rule::Trapezoid { points_per_degree } => {
+            // MODEL §4.4: N points from ϑ_b to ϑ_e inclusive, trapezoid weights (§4.8).
+            let n_points = ((points_per_degree * (p.entry_angle - p.exit_angle) / DEG).ceil() as usize).max(2);
             let step = (p.entry_angle - p.exit_angle) / (n_points - 1) as f64;
             for i in 0..n_points {
                 // MATLAB linspace: the last point is exactly ϑ_e.
                 let theta = if i + 1 == n_points { p.entry_angle } else { p.exit_angle + step * i as f64 };
-                let (sin_t, cos_t) = theta.sin_cos();
-                let (sigma, tau) = p.stresses(theta, sin_t, cos_t, radius, soil, k);
                 let weight = if i == 0 || i + 1 == n_points { 0.5 * step } else { step };
+                let (sin_t, cos_t) = theta.sin_cos();
+                let sigma = p.normal_stress(theta, cos_t);
+                let tau = p.shear_stress(theta, sin_t, sigma, radius, soil, k);
                 sums.add(weight, sigma, tau, sin_t, cos_t);
             }
         }
-        Quadrature::GaussLegendre => {
-            for (lo, hi) in [(p.exit_angle, p.theta_m), (p.theta_m, p.entry_angle)] {
-                let half = 0.5 * (hi - lo);
-                let mid = 0.5 * (hi + lo);
-                for (x, w) in GL8 {
-                    let theta = mid + half * x;
-                    let (sin_t, cos_t) = theta.sin_cos();
-                    let (sigma, tau) = p.stresses(theta, sin_t, cos_t, radius, soil, k);
-                    sums.add(w * half, sigma, tau, sin_t, cos_t);
-                }
+        Rule::Gauss { nodes } => {
+            let front = p.entry_angle - p.theta_m;
+            let rear = p.theta_m - p.exit_angle;
+            for &(u, w) in nodes {
+                let u2 = u * u;
+                // Front side ϑ = ϑ_e − front·u² and rear side ϑ = ϑ_b + rear·u² (dϑ = 2·side·u du).
+                // The rear region's image angle is then the front node itself, so both share σ.
+                let theta_f = p.entry_angle - front * u2;
+                let theta_r = p.exit_angle + rear * u2;
+                let (sin_f, cos_f) = theta_f.sin_cos();
+                let (sin_r, cos_r) = theta_r.sin_cos();
+                let sigma = p.stress_from_base(cos_f - p.cos_e);
+                let tau_f = p.shear_stress(theta_f, sin_f, sigma, radius, soil, k);
+                let tau_r = p.shear_stress(theta_r, sin_r, sigma, radius, soil, k);
+                sums.add(w * 2.0 * front * u, sigma, tau_f, sin_f, cos_f);
+                sums.add(w * 2.0 * rear * u, sigma, tau_r, sin_r, cos_r);
             }
         }
     }
@@ -356,4 +429,37 @@ pub fn slip_ratio(radius: f64, cog_speed: f64, wheel_speed: f64, abs_spin: f64, 
         (upper_blend_speed - v_hat) / span * delta + (v_hat - v_l) / span * (delta / wheel_speed)
     };
     s.max(-1.0)
+}
+
+/// A wheel pressed into the soil with a fixed vertical load, as on a single-wheel test rig.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigPoint {
+    pub slip: f64,
+    /// Sinkage coordinate h (negative = below the surface).
+    pub sinkage_m: f64,
+    pub forces: ContactForces,
+}
+
+/// Finds the sinkage at which F_σz + F_τz equals `load_n` at slip `slip` (bisection on h over
+/// the lower half of the wheel), at a rig speed of 2 m/s and without the low-speed rules.
+/// `None` if even the deepest contact cannot carry the load.
+pub fn sinkage_at_load(load_n: f64, slip: f64, radius: f64, width: f64, soil: &ContactSoil, k: &TireConstants, rule: &Rule) -> Option<RigPoint> {
+    let rig_speed = 2.0;
+    let vertical = |h: f64| {
+        let f = contact_forces(h, slip, rig_speed, radius, width, soil, k, rule);
+        f.f_sigma_z + f.f_tau_z
+    };
+    let (mut shallow, mut deep) = (0.0, -0.999 * radius);
+    if vertical(deep) < load_n {
+        return None;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (shallow + deep);
+        if vertical(mid) < load_n { shallow = mid } else { deep = mid }
+        if (shallow - deep).abs() < 1e-12 {
+            break;
+        }
+    }
+    let h = 0.5 * (shallow + deep);
+    Some(RigPoint { slip, sinkage_m: h, forces: contact_forces(h, slip, rig_speed, radius, width, soil, k, rule) })
 }
