@@ -1,36 +1,71 @@
 //! Lookup tables with Simulink's default semantics (MODEL §10.2): linear interpolation,
 //! linear extrapolation beyond the end breakpoints, binary search.
 
-/// Index `i` of the segment [x_i, x_{i+1}] used for `x` (the end segments extrapolate).
-#[inline]
-fn segment(breaks: &[f64], x: f64) -> usize {
-    let last = breaks.len() - 2;
-    // partition_point: first index whose breakpoint exceeds x.
-    breaks.partition_point(|&b| b <= x).saturating_sub(1).min(last)
+/// Breakpoints with a bucket index for O(1) segment search: bucket `b` of a uniform grid over
+/// [x_0, x_last] stores the segment that contains its left edge, and the search walks on from
+/// there (at most a few steps, since buckets are no wider than the narrowest segment allows).
+#[derive(Debug, Clone, PartialEq)]
+struct Breaks {
+    x: Vec<f64>,
+    bucket_start: Vec<usize>,
+    inv_bucket: f64,
+}
+
+impl Breaks {
+    fn new(x: Vec<f64>) -> Self {
+        let n = x.len();
+        let span = x[n - 1] - x[0];
+        let buckets = (4 * n).min(4096);
+        let inv_bucket = buckets as f64 / span;
+        let bucket_start = (0..buckets)
+            .map(|b| {
+                let edge = x[0] + b as f64 / inv_bucket;
+                x.partition_point(|&v| v <= edge).saturating_sub(1).min(n - 2)
+            })
+            .collect();
+        Breaks { x, bucket_start, inv_bucket }
+    }
+
+    /// Index `i` of the segment [x_i, x_{i+1}] used for `x` (the end segments extrapolate).
+    #[inline]
+    fn segment(&self, x: f64) -> usize {
+        let last = self.x.len() - 2;
+        let u = (x - self.x[0]) * self.inv_bucket;
+        if !(u >= 0.0) {
+            return 0; // below the table, or NaN
+        }
+        let b = (u as usize).min(self.bucket_start.len() - 1);
+        let mut i = self.bucket_start[b];
+        while i < last && x >= self.x[i + 1] {
+            i += 1;
+        }
+        i
+    }
 }
 
 /// y(x) by linear interpolation/extrapolation. Breakpoints strictly increasing, len ≥ 2.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table1 {
-    x: Vec<f64>,
+    x: Breaks,
     y: Vec<f64>,
 }
 
 impl Table1 {
     pub fn new(x: Vec<f64>, y: Vec<f64>) -> Self {
         assert!(x.len() >= 2 && x.len() == y.len(), "validated table");
-        Table1 { x, y }
+        Table1 { x: Breaks::new(x), y }
     }
 
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
-        let i = segment(&self.x, x);
-        let t = (x - self.x[i]) / (self.x[i + 1] - self.x[i]);
+        let i = self.x.segment(x);
+        let xs = &self.x.x;
+        let t = (x - xs[i]) / (xs[i + 1] - xs[i]);
         self.y[i] + t * (self.y[i + 1] - self.y[i])
     }
 
     pub fn x(&self) -> &[f64] {
-        &self.x
+        &self.x.x
     }
     pub fn y(&self) -> &[f64] {
         &self.y
@@ -40,8 +75,8 @@ impl Table1 {
 /// z(x, y) by bilinear interpolation/extrapolation; `z[i][j]` belongs to (x_i, y_j).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table2 {
-    x: Vec<f64>,
-    y: Vec<f64>,
+    x: Breaks,
+    y: Breaks,
     z: Vec<f64>,
 }
 
@@ -50,16 +85,17 @@ impl Table2 {
         assert!(x.len() >= 2 && y.len() >= 2 && z.len() == x.len(), "validated table");
         let flat: Vec<f64> = z.iter().flat_map(|row| row.iter().copied()).collect();
         assert_eq!(flat.len(), x.len() * y.len(), "validated table");
-        Table2 { x, y, z: flat }
+        Table2 { x: Breaks::new(x), y: Breaks::new(y), z: flat }
     }
 
     #[inline]
     pub fn eval(&self, x: f64, y: f64) -> f64 {
-        let i = segment(&self.x, x);
-        let j = segment(&self.y, y);
-        let tx = (x - self.x[i]) / (self.x[i + 1] - self.x[i]);
-        let ty = (y - self.y[j]) / (self.y[j + 1] - self.y[j]);
-        let n = self.y.len();
+        let i = self.x.segment(x);
+        let j = self.y.segment(y);
+        let (xs, ys) = (&self.x.x, &self.y.x);
+        let tx = (x - xs[i]) / (xs[i + 1] - xs[i]);
+        let ty = (y - ys[j]) / (ys[j + 1] - ys[j]);
+        let n = ys.len();
         let z00 = self.z[i * n + j];
         let z01 = self.z[i * n + j + 1];
         let z10 = self.z[(i + 1) * n + j];
@@ -82,6 +118,18 @@ mod tests {
         assert_eq!(t.eval(5.0), 4.0); // last segment slope 0.5
         assert_eq!(t.eval(-1.0), -2.0); // first segment slope 2
         assert_eq!(t.eval(1.0), 2.0);
+    }
+
+    #[test]
+    fn bucket_search_finds_the_same_segment_as_a_plain_search() {
+        let x = vec![0.0, 75.0, 80.0, 85.0, 90.0, 200.0, 310.0];
+        let b = Breaks::new(x.clone());
+        for k in -50..4000 {
+            let v = k as f64 * 0.0871;
+            let plain = x.partition_point(|&p| p <= v).saturating_sub(1).min(x.len() - 2);
+            assert_eq!(b.segment(v), plain, "x = {v}");
+        }
+        assert_eq!(b.segment(f64::NAN), 0);
     }
 
     #[test]

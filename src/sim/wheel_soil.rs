@@ -116,11 +116,15 @@ fn theta_m(slip: f64, entry_angle: f64, beta0: f64, k: &TireConstants) -> (f64, 
     let abs_s = slip.abs();
     let beta1 = 1.0 / (1.0 + abs_s);
     let slip_value = (k.c0 + k.c1 * abs_s).min(k.theta_m_max) * entry_angle;
+    if slip > 0.0 {
+        return (slip_value, 1.0);
+    }
     let a = beta0 / (1.0 + beta1);
     let skid_value = (2.0
         * (-a + (a * a + (1.0 - beta1) / (1.0 + beta1)).sqrt()).atan())
     .min(k.theta_m_max * entry_angle);
-    let c_blend = (slip / k.slip_tolerance + 1.0).powf(k.blend_exponent);
+    let base = slip / k.slip_tolerance + 1.0;
+    let c_blend = if k.blend_exponent == 3.0 { base * base * base } else { base.powf(k.blend_exponent) };
     let theta = if slip < -k.slip_tolerance {
         skid_value
     } else if slip <= 0.0 {
@@ -143,7 +147,7 @@ impl Profile {
         let n = k.n0 + k.n1 * abs_slip;
         let stiffness = (soil.cohesion_pa * soil.cohesive_modulus
             + b * soil.unit_weight_n_m3 * soil.frictional_modulus)
-            * (radius / b).powf(n);
+            * (n * (radius / b).ln()).exp();
         let (sin_e, cos_e) = entry_angle.sin_cos();
         let sin_m = theta_m.sin();
         // MODEL §4.7: K_v of the skid shear displacement.
