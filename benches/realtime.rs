@@ -4,12 +4,15 @@
 use std::time::Instant;
 
 use serde_json::json;
-use tilth::sim::{simulate, spec, Unobserved};
+use tilth::sim::{Unobserved, simulate, spec};
 
 fn main() {
     let repeats = 5;
     println!("AWD, clayey loam, set depth 0.114 m, 10 km/h; best of {repeats} runs, one thread");
-    println!("{:<16} {:<8} {:>12} {:>10} {:>10} {:>12}", "quadrature", "series", "simulated s", "wall s", "RTF", "µs per step");
+    println!(
+        "{:<16} {:<8} {:>12} {:>10} {:>10} {:>12}",
+        "quadrature", "series", "simulated s", "wall s", "RTF", "µs per step"
+    );
     for quadrature in ["trapezoid", "gauss_legendre"] {
         for series in [false, true] {
             let s = spec::resolve(&json!({

@@ -5,12 +5,16 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand};
-use serde_json::{json, Value};
+use serde_json::{Value, json};
 
-use crate::sim::{self, presets, spec, Outcome};
+use crate::sim::{self, Outcome, presets, spec};
 
 #[derive(Parser)]
-#[command(name = "tilth", version, about = "Energy use of battery-electric field robots pulling a tine harrow over deformable soil")]
+#[command(
+    name = "tilth",
+    version,
+    about = "Energy use of battery-electric field robots pulling a tine harrow over deformable soil"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -133,8 +137,10 @@ pub fn main() -> ExitCode {
 }
 
 fn read_json(path: &Path) -> Result<Value, Failure> {
-    let text = std::fs::read_to_string(path).map_err(|e| Failure(format!("{}: {e}", path.display()), 2))?;
-    serde_json::from_str(&text).map_err(|e| Failure(format!("{}: not valid JSON: {e}", path.display()), 2))
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure(format!("{}: {e}", path.display()), 2))?;
+    serde_json::from_str(&text)
+        .map_err(|e| Failure(format!("{}: not valid JSON: {e}", path.display()), 2))
 }
 
 /// Sets `value` at a dotted `path` of the spec, creating objects on the way. A part given as a
@@ -162,7 +168,11 @@ fn set(spec: &mut Value, path: &str, value: Value) {
 /// driving a single axle (MODEL §10.1).
 fn torque_scale(spec: &Value) -> Result<f64, Failure> {
     let scenario = spec::resolve(spec).map_err(|e| Failure(e.to_string(), 2))?;
-    Ok(if scenario.robot.drive == sim::scenario::Drive::Awd { 1.0 } else { 2.0 })
+    Ok(if scenario.robot.drive == sim::scenario::Drive::Awd {
+        1.0
+    } else {
+        2.0
+    })
 }
 
 fn run_spec(a: &RunArgs) -> Result<Value, Failure> {
@@ -193,7 +203,9 @@ fn run_spec(a: &RunArgs) -> Result<Value, Failure> {
     for (path, v) in numbers {
         if let Some(v) = v {
             // JSON has no NaN or infinity: pass those as strings so validation names the field.
-            let v = serde_json::Number::from_f64(v).map(Value::Number).unwrap_or_else(|| json!(v.to_string()));
+            let v = serde_json::Number::from_f64(v)
+                .map(Value::Number)
+                .unwrap_or_else(|| json!(v.to_string()));
             set(&mut spec, path, v);
         }
     }
@@ -242,10 +254,12 @@ fn run(a: RunArgs) -> Result<ExitCode, Failure> {
         return Ok(ExitCode::SUCCESS);
     }
     let started = Instant::now();
-    let outcome = sim::simulate(&scenario, &mut sim::Unobserved).map_err(|e| Failure(e.to_string(), 1))?;
+    let outcome =
+        sim::simulate(&scenario, &mut sim::Unobserved).map_err(|e| Failure(e.to_string(), 1))?;
     let wall = started.elapsed().as_secs_f64();
     if let (Some(path), Some(series)) = (&a.series, &outcome.series) {
-        write_series_csv(path, series).map_err(|e| Failure(format!("{}: {e}", path.display()), 1))?;
+        write_series_csv(path, series)
+            .map_err(|e| Failure(format!("{}: {e}", path.display()), 1))?;
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report(&outcome, wall))?);
@@ -257,7 +271,11 @@ fn run(a: RunArgs) -> Result<ExitCode, Failure> {
 
 /// The JSON report: the outcome without its series, plus the wall time.
 fn report(outcome: &Outcome, wall_time_s: f64) -> Value {
-    let mut v = serde_json::to_value(Outcome { series: None, ..outcome.clone() }).expect("outcome serializes");
+    let mut v = serde_json::to_value(Outcome {
+        series: None,
+        ..outcome.clone()
+    })
+    .expect("outcome serializes");
     v["wall_time_s"] = json!(wall_time_s);
     v
 }
@@ -280,37 +298,102 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 fn print_summary(s: &sim::Scenario, o: &Outcome, wall: f64) {
     println!(
         "{} on soil c={} Pa φ={}°, set depth {:.3} m, {} km/h, P gain {}",
-        s.robot.drive, s.soil.cohesion_pa, s.soil.friction_angle_deg, s.implement.set_depth_m, s.cycle.speed_kmh, o.p_gain
+        s.robot.drive,
+        s.soil.cohesion_pa,
+        s.soil.friction_angle_deg,
+        s.implement.set_depth_m,
+        s.cycle.speed_kmh,
+        o.p_gain
     );
     match o.failure_reason {
-        None => println!("result        success (98 % of the target after {} s)", opt(o.time_to_target_s, 2)),
-        Some(r) => println!("result        FAILED: {} — {}", serde_json::to_string(&r).unwrap_or_default().trim_matches('"'), o.failure_detail.as_deref().unwrap_or("")),
+        None => println!(
+            "result        success (98 % of the target after {} s)",
+            opt(o.time_to_target_s, 2)
+        ),
+        Some(r) => println!(
+            "result        FAILED: {} — {}",
+            serde_json::to_string(&r)
+                .unwrap_or_default()
+                .trim_matches('"'),
+            o.failure_detail.as_deref().unwrap_or("")
+        ),
     }
-    println!("energy        {} Wh/km, {} kWh/ha, {} ha per charge", opt(o.wh_per_km, 1), opt(o.kwh_per_ha, 3), opt(o.ha_per_charge, 2));
-    println!("main cycle    {} s, {} m, {} Wh, regenerated {:.4} Wh", opt(o.cycle_duration_s, 2), opt(o.main_cycle_distance_m, 2), opt(o.main_cycle_energy_wh, 2), o.regenerated_wh);
+    println!(
+        "energy        {} Wh/km, {} kWh/ha, {} ha per charge",
+        opt(o.wh_per_km, 1),
+        opt(o.kwh_per_ha, 3),
+        opt(o.ha_per_charge, 2)
+    );
+    println!(
+        "main cycle    {} s, {} m, {} Wh, regenerated {:.4} Wh",
+        opt(o.cycle_duration_s, 2),
+        opt(o.main_cycle_distance_m, 2),
+        opt(o.main_cycle_energy_wh, 2),
+        o.regenerated_wh
+    );
     if let Some(l) = &o.losses_wh_per_km {
         println!(
             "losses Wh/km  robot tires {:.1}, harrow tires {:.1}, tines {:.1}, motor {:.1}, drivetrain {:.1}, brakes {:.2}, battery {:.2}, auxiliary {:.1}",
-            l.robot_tires, l.harrow_tires, l.tines, l.motor, l.drivetrain, l.brakes, l.battery, l.auxiliary
+            l.robot_tires,
+            l.harrow_tires,
+            l.tines,
+            l.motor,
+            l.drivetrain,
+            l.brakes,
+            l.battery,
+            l.auxiliary
         );
-        println!("balance       residual {:.2e} of the battery energy", o.energy_balance_residual.unwrap_or(f64::NAN));
+        println!(
+            "balance       residual {:.2e} of the battery energy",
+            o.energy_balance_residual.unwrap_or(f64::NAN)
+        );
     }
     if let Some(c) = &o.constant_speed {
         println!(
             "cruise        {:.2} km/h, slip front {:.3} rear {:.3}, draft {:.0} N, tine depth {:.1} cm (front {:.1}, back {:.1})",
-            c.speed_kmh, c.slip_front, c.slip_rear, c.draft_force_n, 100.0 * c.tine_depth_m, 100.0 * c.tine_depth_front_m, 100.0 * c.tine_depth_back_m
+            c.speed_kmh,
+            c.slip_front,
+            c.slip_rear,
+            c.draft_force_n,
+            100.0 * c.tine_depth_m,
+            100.0 * c.tine_depth_front_m,
+            100.0 * c.tine_depth_back_m
         );
-        println!("motors        front {:.2} kW / {:.1} N·m, rear {:.2} kW / {:.1} N·m", c.motor_power_front_kw, c.motor_torque_front_nm, c.motor_power_rear_kw, c.motor_torque_rear_nm);
+        println!(
+            "motors        front {:.2} kW / {:.1} N·m, rear {:.2} kW / {:.1} N·m",
+            c.motor_power_front_kw,
+            c.motor_torque_front_nm,
+            c.motor_power_rear_kw,
+            c.motor_torque_rear_nm
+        );
     }
-    println!("simulated     {:.2} s in {:.3} s wall (real-time factor {:.0})", o.simulated_time_s, wall, o.simulated_time_s / wall);
+    println!(
+        "simulated     {:.2} s in {:.3} s wall (real-time factor {:.0})",
+        o.simulated_time_s,
+        wall,
+        o.simulated_time_s / wall
+    );
 }
 
 /// Parses FROM:TO:STEP into the inclusive list of values.
 fn parse_range(text: &str) -> Result<Vec<f64>, Failure> {
-    let bad = || Failure(format!("--slip: expected FROM:TO:STEP with STEP > 0 and FROM <= TO, got \"{text}\""), 2);
-    let parts: Vec<f64> = text.split(':').map(|p| p.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| bad())?;
-    let [from, to, step] = parts[..] else { return Err(bad()) };
-    if !(step > 0.0 && from <= to && from.is_finite() && to.is_finite()) || (to - from) / step > 10_000.0 {
+    let bad = || {
+        Failure(
+            format!("--slip: expected FROM:TO:STEP with STEP > 0 and FROM <= TO, got \"{text}\""),
+            2,
+        )
+    };
+    let parts: Vec<f64> = text
+        .split(':')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    let [from, to, step] = parts[..] else {
+        return Err(bad());
+    };
+    if !(step > 0.0 && from <= to && from.is_finite() && to.is_finite())
+        || (to - from) / step > 10_000.0
+    {
         return Err(bad());
     }
     let n = ((to - from) / step + 1e-9).floor() as usize;
@@ -318,14 +401,38 @@ fn parse_range(text: &str) -> Result<Vec<f64>, Failure> {
 }
 
 fn wheel(a: WheelArgs) -> Result<ExitCode, Failure> {
-    let soil = presets::soil(&a.soil).ok_or_else(|| Failure(format!("--soil: unknown preset \"{}\"; known: {}", a.soil, presets::SOILS.join(", ")), 2))?;
-    for (flag, v) in [("--radius-m", a.radius_m), ("--width-m", a.width_m), ("--load-n", a.load_n)] {
+    let soil = presets::soil(&a.soil).ok_or_else(|| {
+        Failure(
+            format!(
+                "--soil: unknown preset \"{}\"; known: {}",
+                a.soil,
+                presets::SOILS.join(", ")
+            ),
+            2,
+        )
+    })?;
+    for (flag, v) in [
+        ("--radius-m", a.radius_m),
+        ("--width-m", a.width_m),
+        ("--load-n", a.load_n),
+    ] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(Failure(format!("{flag}: must be a positive number, got {v}"), 2));
+            return Err(Failure(
+                format!("{flag}: must be a positive number, got {v}"),
+                2,
+            ));
         }
     }
     let quadrature: sim::wheel_soil::Quadrature = serde_json::from_value(json!(a.quadrature))
-        .map_err(|_| Failure(format!("--quadrature: expected trapezoid or gauss_legendre, got \"{}\"", a.quadrature), 2))?;
+        .map_err(|_| {
+            Failure(
+                format!(
+                    "--quadrature: expected trapezoid or gauss_legendre, got \"{}\"",
+                    a.quadrature
+                ),
+                2,
+            )
+        })?;
     let rule = sim::wheel_soil::Rule::new(quadrature, 2.0);
     let model_soil = sim::model::contact_soil(&soil);
     let constants = sim::model::tire_constants(&soil);
@@ -347,17 +454,34 @@ fn wheel(a: WheelArgs) -> Result<ExitCode, Failure> {
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(ExitCode::SUCCESS);
     }
-    println!("single wheel R = {} m, b = {} m, load {} N on {}", a.radius_m, a.width_m, a.load_n, a.soil);
-    println!("{:>8} {:>12} {:>12} {:>12}", "slip", "sinkage [m]", "F_x [N]", "torque [N·m]");
+    println!(
+        "single wheel R = {} m, b = {} m, load {} N on {}",
+        a.radius_m, a.width_m, a.load_n, a.soil
+    );
+    println!(
+        "{:>8} {:>12} {:>12} {:>12}",
+        "slip", "sinkage [m]", "F_x [N]", "torque [N·m]"
+    );
     for p in &points {
-        let f = |k: &str, d: usize| p[k].as_f64().map_or_else(|| "sinks".to_owned(), |v| format!("{v:.d$}"));
-        println!("{:>8} {:>12} {:>12} {:>12}", f("slip", 3), f("sinkage_m", 5), f("force_x_n", 2), f("torque_nm", 2));
+        let f = |k: &str, d: usize| {
+            p[k].as_f64()
+                .map_or_else(|| "sinks".to_owned(), |v| format!("{v:.d$}"))
+        };
+        println!(
+            "{:>8} {:>12} {:>12} {:>12}",
+            f("slip", 3),
+            f("sinkage_m", 5),
+            f("force_x_n", 2),
+            f("torque_nm", 2)
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
 
 fn list_presets(a: PresetsArgs) -> Result<ExitCode, Failure> {
-    let map = |names: &[&str], f: &dyn Fn(&str) -> Value| -> serde_json::Map<String, Value> { names.iter().map(|n| (n.to_string(), f(n))).collect() };
+    let map = |names: &[&str], f: &dyn Fn(&str) -> Value| -> serde_json::Map<String, Value> {
+        names.iter().map(|n| (n.to_string(), f(n))).collect()
+    };
     let limits = map(&presets::ROBOTS, &|r| {
         Value::Object(map(&presets::SOILS, &|s| {
             let (front, rear) = presets::slip_limits(r, s).expect("every preset pair has limits");
@@ -388,24 +512,48 @@ fn list_presets(a: PresetsArgs) -> Result<ExitCode, Failure> {
             100.0 * r.front_weight_fraction,
             r.motor.max_torque_nm,
             r.motor.max_power_kw,
-            if r.drive == sim::scenario::Drive::Awd { " per axle" } else { "" }
+            if r.drive == sim::scenario::Drive::Awd {
+                " per axle"
+            } else {
+                ""
+            }
         );
     }
     println!("soils (\"soil\": NAME), each with its own traction-control slip limits");
     for n in presets::SOILS {
         let s = presets::soil(n).expect("listed");
-        println!("  {n:<12} c = {} Pa, φ = {}°, k_c = {}, k_φ = {}, k = {} m, γ = {} N/m³", s.cohesion_pa, s.friction_angle_deg, s.cohesive_modulus, s.frictional_modulus, s.shear_modulus_m, s.unit_weight_n_m3);
+        println!(
+            "  {n:<12} c = {} Pa, φ = {}°, k_c = {}, k_φ = {}, k = {} m, γ = {} N/m³",
+            s.cohesion_pa,
+            s.friction_angle_deg,
+            s.cohesive_modulus,
+            s.frictional_modulus,
+            s.shear_modulus_m,
+            s.unit_weight_n_m3
+        );
     }
     for n in presets::IMPLEMENTS {
         let i = presets::implement(n).expect("listed");
         let tines: u32 = i.tine_rows.iter().map(|r| r.tines).sum();
-        println!("implement (default) {n}: {} kg, {} rows, {tines} tines, set depth {} m, {} m wide", i.mass_kg, i.tine_rows.len(), i.set_depth_m, i.working_width_m);
+        println!(
+            "implement (default) {n}: {} kg, {} rows, {tines} tines, set depth {} m, {} m wide",
+            i.mass_kg,
+            i.tine_rows.len(),
+            i.set_depth_m,
+            i.working_width_m
+        );
     }
     for n in presets::CYCLES {
         let c = presets::cycle(n).expect("listed");
-        println!("cycle (default) {n}: {} km/h over {} m, after a {} km/h pre-cycle of {} m", c.speed_kmh, c.distance_m, c.pre_cycle.speed_kmh, c.pre_cycle.distance_m);
+        println!(
+            "cycle (default) {n}: {} km/h over {} m, after a {} km/h pre-cycle of {} m",
+            c.speed_kmh, c.distance_m, c.pre_cycle.speed_kmh, c.pre_cycle.distance_m
+        );
     }
-    println!("scenarios (\"preset\": NAME): {}", presets::SCENARIOS.join(", "));
+    println!(
+        "scenarios (\"preset\": NAME): {}",
+        presets::SCENARIOS.join(", ")
+    );
     println!("`tilth presets --json` prints every field.");
     Ok(ExitCode::SUCCESS)
 }

@@ -3,11 +3,11 @@
 
 use serde_json::json;
 use tilth::sim::control::CycleReference;
-use tilth::sim::kinematics::Rotation;
 use tilth::sim::engine::{self, ix};
-use tilth::sim::model::{Model, G};
+use tilth::sim::kinematics::Rotation;
+use tilth::sim::model::{G, Model};
 use tilth::sim::terrain::Terrain;
-use tilth::sim::{presets, simulate, spec, FailureReason, Outcome, Scenario, Unobserved};
+use tilth::sim::{FailureReason, Outcome, Scenario, Unobserved, presets, simulate, spec};
 
 fn scenario(robot: &str, soil: &str, set_depth_m: f64, speed_kmh: f64) -> Scenario {
     spec::resolve(&json!({
@@ -21,7 +21,11 @@ fn scenario(robot: &str, soil: &str, set_depth_m: f64, speed_kmh: f64) -> Scenar
 }
 
 fn run(robot: &str, soil: &str, set_depth_m: f64, speed_kmh: f64) -> Outcome {
-    simulate(&scenario(robot, soil, set_depth_m, speed_kmh), &mut Unobserved).unwrap()
+    simulate(
+        &scenario(robot, soil, set_depth_m, speed_kmh),
+        &mut Unobserved,
+    )
+    .unwrap()
 }
 
 /// After the settling phase robot and harrow stand still on the soil. The loads must then be
@@ -34,7 +38,14 @@ fn settled_loads_balance_the_weights_and_the_moments() {
         let m = Model::new(&s);
         let mut y = engine::initial_state(&m);
         let front_x = m.initial_exit_index(m.front_wheel.x);
-        let mut terrain = Terrain::new(m.grid_points, m.grid_resolution, m.virgin, m.multipass, front_x, front_x);
+        let mut terrain = Terrain::new(
+            m.grid_points,
+            m.grid_resolution,
+            m.virgin,
+            m.multipass,
+            front_x,
+            front_x,
+        );
         let mut cycle = CycleReference::default();
         let steps = (4.9 / m.h) as u64;
         let mut last = None;
@@ -48,13 +59,22 @@ fn settled_loads_balance_the_weights_and_the_moments() {
             y = engine::ode3(&m, t, &y, &d.held);
         }
         let d = last.unwrap();
-        assert!(y[ix::VX].abs() < 1e-3 && y[ix::VZ].abs() < 1e-4, "still moving: {} {}", y[ix::VX], y[ix::VZ]);
+        assert!(
+            y[ix::VX].abs() < 1e-3 && y[ix::VZ].abs() < 1e-4,
+            "still moving: {} {}",
+            y[ix::VX],
+            y[ix::VZ]
+        );
 
         let robot_w = s.robot.mass_kg * G;
         let harrow_w = s.implement.mass_kg * G;
         let tines_z: f64 = d.tine_fz.iter().sum();
         let total = d.front.vertical() + d.rear.vertical() + d.harrow.vertical() + tines_z;
-        assert!((total - robot_w - harrow_w).abs() < 1e-3 * (robot_w + harrow_w), "{robot}: {total} vs {}", robot_w + harrow_w);
+        assert!(
+            (total - robot_w - harrow_w).abs() < 1e-3 * (robot_w + harrow_w),
+            "{robot}: {total} vs {}",
+            robot_w + harrow_w
+        );
 
         // By hand, with the lever arms of the settled pose (robot pitch ≈ −1°, so the arms
         // differ from the drawing by a few mm): the harrow is a beam on its wheel and the hook,
@@ -66,18 +86,42 @@ fn settled_loads_balance_the_weights_and_the_moments() {
         let harrow_wheel_x = rot_t.apply(m.harrow_wheel).x;
         let wheel_load = harrow_w * harrow_cog_x / harrow_wheel_x;
         let hook_load = harrow_w - wheel_load;
-        assert!((d.harrow.vertical() - wheel_load).abs() < 2e-3 * wheel_load, "{robot}: harrow wheel {} vs {wheel_load}", d.harrow.vertical());
-        assert!((d.hook_z - hook_load).abs() < 1e-2 * hook_load, "{robot}: hook {} vs {hook_load}", d.hook_z);
+        assert!(
+            (d.harrow.vertical() - wheel_load).abs() < 2e-3 * wheel_load,
+            "{robot}: harrow wheel {} vs {wheel_load}",
+            d.harrow.vertical()
+        );
+        assert!(
+            (d.hook_z - hook_load).abs() < 1e-2 * hook_load,
+            "{robot}: hook {} vs {hook_load}",
+            d.hook_z
+        );
         let x_front = rot.apply(m.front_wheel).x;
         let x_rear = rot.apply(m.rear_wheel).x;
         // F_f + F_r = W + H and F_f·x_f + F_r·x_r − H·x_hook... about the CoG: Σ x·F = 0.
         let front = ((robot_w + hook_load) * -x_rear + hook_load * hook.x) / (x_front - x_rear);
         let rear = robot_w + hook_load - front;
-        assert!((d.front.vertical() - front).abs() < 2e-3 * front, "{robot}: front {} vs {front}", d.front.vertical());
-        assert!((d.rear.vertical() - rear).abs() < 2e-3 * rear, "{robot}: rear {} vs {rear}", d.rear.vertical());
+        assert!(
+            (d.front.vertical() - front).abs() < 2e-3 * front,
+            "{robot}: front {} vs {front}",
+            d.front.vertical()
+        );
+        assert!(
+            (d.rear.vertical() - rear).abs() < 2e-3 * rear,
+            "{robot}: rear {} vs {rear}",
+            d.rear.vertical()
+        );
         // No pitch moment is left: both bodies are at rest in pitch.
-        assert!(d.held.alpha.abs() * m.pitch_inertia < 1.0, "{robot}: robot pitch moment {}", d.held.alpha * m.pitch_inertia);
-        assert!(d.held.alpha_harrow.abs() * m.harrow_inertia < 1.0, "{robot}: harrow pitch moment {}", d.held.alpha_harrow * m.harrow_inertia);
+        assert!(
+            d.held.alpha.abs() * m.pitch_inertia < 1.0,
+            "{robot}: robot pitch moment {}",
+            d.held.alpha * m.pitch_inertia
+        );
+        assert!(
+            d.held.alpha_harrow.abs() * m.harrow_inertia < 1.0,
+            "{robot}: harrow pitch moment {}",
+            d.held.alpha_harrow * m.harrow_inertia
+        );
     }
 }
 
@@ -91,7 +135,14 @@ fn energy_balance_closes_for_every_robot_and_soil() {
             let r = o.energy_balance_residual.expect("a main cycle ran");
             assert!(r.abs() < 1e-3, "{robot} on {soil}: residual {r}");
             let l = o.losses_wh_per_km.unwrap();
-            for (name, v) in [("robot_tires", l.robot_tires), ("tines", l.tines), ("motor", l.motor), ("drivetrain", l.drivetrain), ("battery", l.battery), ("auxiliary", l.auxiliary)] {
+            for (name, v) in [
+                ("robot_tires", l.robot_tires),
+                ("tines", l.tines),
+                ("motor", l.motor),
+                ("drivetrain", l.drivetrain),
+                ("battery", l.battery),
+                ("auxiliary", l.auxiliary),
+            ] {
                 assert!(v > 0.0, "{robot} on {soil}: {name} = {v}");
             }
         }
@@ -103,7 +154,10 @@ fn the_same_scenario_gives_the_same_numbers() {
     let s = spec::resolve(&json!({"robot": "RWD1", "soil": "sandy-loam", "implement": {"set_depth_m": 0.1}, "cycle": {"speed_kmh": 6}})).unwrap();
     let a = simulate(&s, &mut Unobserved).unwrap();
     let b = simulate(&s, &mut Unobserved).unwrap();
-    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap()
+    );
     assert!(a.series.as_ref().is_some_and(|s| s.len() > 1000));
 }
 
@@ -112,7 +166,12 @@ fn fwd1_cannot_move_on_clayey_loam() {
     for depth in [0.03, 0.074] {
         let o = run("FWD1", "clayey-loam", depth, 8.0);
         assert!(!o.success);
-        assert_eq!(o.failure_reason, Some(FailureReason::DidNotMove), "set depth {depth}: {:?}", o.failure_detail);
+        assert_eq!(
+            o.failure_reason,
+            Some(FailureReason::DidNotMove),
+            "set depth {depth}: {:?}",
+            o.failure_detail
+        );
     }
 }
 
@@ -129,9 +188,18 @@ fn awd_does_the_heaviest_job_on_clayey_loam() {
 #[test]
 fn lighter_rear_axle_slips_more_on_sandy_loam() {
     // RWD1 has 60 % of its weight on the driven rear axle, RWD2 70 %.
-    let rwd1 = run("RWD1", "sandy-loam", 0.114, 10.0).constant_speed.unwrap();
-    let rwd2 = run("RWD2", "sandy-loam", 0.114, 10.0).constant_speed.unwrap();
-    assert!(rwd1.slip_rear > rwd2.slip_rear, "RWD1 {} vs RWD2 {}", rwd1.slip_rear, rwd2.slip_rear);
+    let rwd1 = run("RWD1", "sandy-loam", 0.114, 10.0)
+        .constant_speed
+        .unwrap();
+    let rwd2 = run("RWD2", "sandy-loam", 0.114, 10.0)
+        .constant_speed
+        .unwrap();
+    assert!(
+        rwd1.slip_rear > rwd2.slip_rear,
+        "RWD1 {} vs RWD2 {}",
+        rwd1.slip_rear,
+        rwd2.slip_rear
+    );
 }
 
 #[test]
@@ -141,8 +209,15 @@ fn cancellation_stops_a_run() {
     let mut observer = |p: tilth::sim::Progress| {
         calls += 1;
         assert!(p.expected_s > 60.0);
-        if p.simulated_s >= 2.0 { tilth::sim::Flow::Cancel } else { tilth::sim::Flow::Continue }
+        if p.simulated_s >= 2.0 {
+            tilth::sim::Flow::Cancel
+        } else {
+            tilth::sim::Flow::Continue
+        }
     };
-    assert_eq!(simulate(&s, &mut observer), Err(tilth::sim::SimError::Cancelled));
+    assert_eq!(
+        simulate(&s, &mut observer),
+        Err(tilth::sim::SimError::Cancelled)
+    );
     assert_eq!(calls, 3, "reports once per simulated second");
 }

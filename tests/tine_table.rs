@@ -1,10 +1,19 @@
 //! MODEL §8.5: per-tine Söhne forces, to 0.1 %.
 
-use tilth::sim::tine::{draft_force, TineSoil};
+use tilth::sim::tine::{TineSoil, draft_force};
 
 fn soil(sandy: bool) -> TineSoil {
-    let (c, gamma, phi) = if sandy { (3300.0, 15196.0, 33.7f64) } else { (6100.0, 16324.0, 26.6f64) };
-    TineSoil { cohesion_pa: c, density_kg_m3: gamma / 9.81, friction_angle_rad: phi.to_radians(), tine_friction: 0.35 }
+    let (c, gamma, phi) = if sandy {
+        (3300.0, 15196.0, 33.7f64)
+    } else {
+        (6100.0, 16324.0, 26.6f64)
+    };
+    TineSoil {
+        cohesion_pa: c,
+        density_kg_m3: gamma / 9.81,
+        friction_angle_rad: phi.to_radians(),
+        tine_friction: 0.35,
+    }
 }
 
 fn close(got: f64, want: f64) -> bool {
@@ -26,7 +35,10 @@ fn sohne_reference_values() {
     ];
     for (sandy, t, v, fx, fz) in rows {
         let f = draft_force(t, v, delta, 0.02, 0.25, &soil(sandy), 9.81);
-        assert!(close(f.x, fx) && close(f.z, fz), "sandy={sandy} t={t}: {f:?} vs {fx}/{fz}");
+        assert!(
+            close(f.x, fx) && close(f.z, fz),
+            "sandy={sandy} t={t}: {f:?} vs {fx}/{fz}"
+        );
     }
     // With δ = 25° exactly (the corrected angle, D5).
     let d25 = 25f64.to_radians();
@@ -39,7 +51,10 @@ fn sohne_reference_values() {
 #[test]
 fn out_of_the_soil_no_force_and_force_grows_with_depth_and_speed() {
     let delta = 0.485112;
-    assert_eq!(draft_force(-0.001, 2.0, delta, 0.02, 0.25, &soil(true), 9.81).x, 0.0);
+    assert_eq!(
+        draft_force(-0.001, 2.0, delta, 0.02, 0.25, &soil(true), 9.81).x,
+        0.0
+    );
     let a = draft_force(0.05, 1.0, delta, 0.02, 0.25, &soil(true), 9.81);
     let b = draft_force(0.10, 1.0, delta, 0.02, 0.25, &soil(true), 9.81);
     let c = draft_force(0.10, 3.0, delta, 0.02, 0.25, &soil(true), 9.81);

@@ -27,9 +27,17 @@ impl BatteryModel {
     #[inline]
     pub fn state(&self, sod: f64, power_w: f64) -> BatteryState {
         let u = self.open_circuit_voltage.eval(sod);
-        let r = if power_w >= 0.0 { self.resistance_discharge.eval(sod) } else { self.resistance_charge.eval(sod) };
+        let r = if power_w >= 0.0 {
+            self.resistance_discharge.eval(sod)
+        } else {
+            self.resistance_charge.eval(sod)
+        };
         let current_a = (u - (u * u - 4.0 * r * power_w).sqrt()) / (2.0 * r);
-        BatteryState { open_circuit_voltage_v: u, resistance_ohm: r, current_a }
+        BatteryState {
+            open_circuit_voltage_v: u,
+            resistance_ohm: r,
+            current_a,
+        }
     }
 
     /// Pack energy at the nominal voltage [Wh].
@@ -56,7 +64,10 @@ mod tests {
             let s = b.state(0.3, p);
             // U·I − r·I² = P
             let r = if p >= 0.0 { 0.004 } else { 0.002 };
-            assert!((50.0 * s.current_a - r * s.current_a.powi(2) - p).abs() < 1e-9, "power {p}");
+            assert!(
+                (50.0 * s.current_a - r * s.current_a.powi(2) - p).abs() < 1e-9,
+                "power {p}"
+            );
         }
         assert!(b.state(0.3, 1e6).current_a.is_nan());
         assert_eq!(b.energy_wh(), 4800.0);

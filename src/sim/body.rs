@@ -112,9 +112,17 @@ impl HitchSystem {
     /// Solves the six linear equations of MODEL §8.3 for [a_x, a_z, α, α_t, H_x, H_z].
     /// `None` if the system is singular (non-physical inputs).
     pub fn solve(&self) -> Option<HitchSolution> {
-        let (m, iy, mt, it) = (self.robot_mass, self.robot_pitch_inertia, self.harrow_mass, self.harrow_pitch_inertia);
+        let (m, iy, mt, it) = (
+            self.robot_mass,
+            self.robot_pitch_inertia,
+            self.harrow_mass,
+            self.harrow_pitch_inertia,
+        );
         let (r, q) = (self.r, self.q);
-        let (w2, wt2) = (self.omega * self.omega, self.omega_harrow * self.omega_harrow);
+        let (w2, wt2) = (
+            self.omega * self.omega,
+            self.omega_harrow * self.omega_harrow,
+        );
         #[rustfmt::skip]
         let a = Matrix6::new(
             m,   0.0, 0.0,        0.0,        1.0,  0.0,
@@ -133,7 +141,14 @@ impl HitchSystem {
             self.harrow_moment,
         );
         let x = a.lu().solve(&b)?;
-        Some(HitchSolution { a_x: x[0], a_z: x[1], alpha: x[2], alpha_harrow: x[3], hook_x: x[4], hook_z: x[5] })
+        Some(HitchSolution {
+            a_x: x[0],
+            a_z: x[1],
+            alpha: x[2],
+            alpha_harrow: x[3],
+            hook_x: x[4],
+            hook_z: x[5],
+        })
     }
 }
 
@@ -142,14 +157,25 @@ mod tests {
     use super::*;
 
     fn system() -> HitchSystem {
-        HitchSystem { robot_mass: 500.0, robot_pitch_inertia: 150.0, harrow_mass: 200.0, harrow_pitch_inertia: 20.0, g: 9.81, ..Default::default() }
+        HitchSystem {
+            robot_mass: 500.0,
+            robot_pitch_inertia: 150.0,
+            harrow_mass: 200.0,
+            harrow_pitch_inertia: 20.0,
+            g: 9.81,
+            ..Default::default()
+        }
     }
 
     /// Hook at the robot CoG, harrow hanging straight below it, robot tires carrying robot and
     /// harrow: nothing moves and the hook carries exactly the harrow weight.
     #[test]
     fn hanging_harrow_weight_goes_through_the_hook() {
-        let s = HitchSystem { q: Vec2::new(0.0, 0.5), robot_fz: 700.0 * 9.81, ..system() };
+        let s = HitchSystem {
+            q: Vec2::new(0.0, 0.5),
+            robot_fz: 700.0 * 9.81,
+            ..system()
+        };
         let x = s.solve().unwrap();
         assert!((x.hook_z - 200.0 * 9.81).abs() < 1e-6);
         for v in [x.a_x, x.a_z, x.alpha, x.alpha_harrow, x.hook_x] {

@@ -16,7 +16,14 @@ pub struct DecelerationChart {
 
 impl DecelerationChart {
     /// Target speed at time `t` for travelled `distance` (MODEL §9.1 steps 1–4).
-    pub fn target(&mut self, t: f64, trigger_m: f64, deceleration: f64, cruise: f64, distance: f64) -> f64 {
+    pub fn target(
+        &mut self,
+        t: f64,
+        trigger_m: f64,
+        deceleration: f64,
+        cruise: f64,
+        distance: f64,
+    ) -> f64 {
         let v = if distance >= trigger_m {
             if !self.triggered {
                 self.triggered = true;
@@ -63,13 +70,37 @@ pub struct CycleReference {
 
 impl CycleReference {
     /// Reference speed at step time `t` for the pre-cycle and main-cycle distances.
-    pub fn reference(&mut self, c: &CycleConstants, t: f64, pre_distance: f64, main_distance: f64) -> f64 {
-        let pre_ramp = if t >= c.settle_s { (c.pre_acceleration * (t - c.settle_s)).clamp(0.0, c.pre_speed) } else { 0.0 };
-        let pre_chart = self.pre.target(t, c.pre_trigger_m, c.pre_deceleration, c.pre_speed, pre_distance);
-        let pre = if pre_distance >= c.pre_trigger_m { pre_chart } else { pre_ramp };
-        let Some(main_start) = self.main_start(c) else { return pre };
+    pub fn reference(
+        &mut self,
+        c: &CycleConstants,
+        t: f64,
+        pre_distance: f64,
+        main_distance: f64,
+    ) -> f64 {
+        let pre_ramp = if t >= c.settle_s {
+            (c.pre_acceleration * (t - c.settle_s)).clamp(0.0, c.pre_speed)
+        } else {
+            0.0
+        };
+        let pre_chart = self.pre.target(
+            t,
+            c.pre_trigger_m,
+            c.pre_deceleration,
+            c.pre_speed,
+            pre_distance,
+        );
+        let pre = if pre_distance >= c.pre_trigger_m {
+            pre_chart
+        } else {
+            pre_ramp
+        };
+        let Some(main_start) = self.main_start(c) else {
+            return pre;
+        };
         let tau = t - main_start;
-        let main_chart = self.main.target(t, c.distance_m, c.deceleration, c.speed, main_distance);
+        let main_chart = self
+            .main
+            .target(t, c.distance_m, c.deceleration, c.speed, main_distance);
         if tau < 0.0 {
             pre
         } else if main_distance >= c.distance_m {
@@ -134,16 +165,30 @@ pub fn awd_split(u: f64, rear_bias: f64) -> (f64, f64) {
 
 impl TractionControl {
     /// Throttle and brake commands from the control value and the axle slips (MODEL §9.3–9.4).
-    pub fn commands(&self, drive: Drive, u: f64, slip_front: f64, slip_rear: f64, reference: f64) -> Commands {
+    pub fn commands(
+        &self,
+        drive: Drive,
+        u: f64,
+        slip_front: f64,
+        slip_rear: f64,
+        reference: f64,
+    ) -> Commands {
         let u = u.clamp(-1.0, 1.0);
-        let (rear, front) = if drive == Drive::Awd { awd_split(u, self.awd_rear_bias) } else { (u, u) };
+        let (rear, front) = if drive == Drive::Awd {
+            awd_split(u, self.awd_rear_bias)
+        } else {
+            (u, u)
+        };
         let limit = |c: f64, slip: f64, slip_limit: f64| -> (f64, bool) {
             let c = c.min(1.0);
             if slip > slip_limit && c > 0.0 {
                 let f = reduction(slip, slip_limit, self.factor);
                 (c * f, f < 1.0)
             } else if slip < self.skid_limit && c <= 0.0 {
-                (c * reduction(slip, self.skid_limit.abs(), self.factor), false)
+                (
+                    c * reduction(slip, self.skid_limit.abs(), self.factor),
+                    false,
+                )
             } else {
                 (c, false)
             }
@@ -176,7 +221,10 @@ mod tests {
         // MODEL §9.4 with X_p = 1.5: u = 0.1 → 0.145/0.055; 0.5 → 0.625/0.375; 1 → 1/1.
         for (u, r, f) in [(0.1, 0.145, 0.055), (0.5, 0.625, 0.375), (1.0, 1.0, 1.0)] {
             let (rear, front) = awd_split(u, 1.5);
-            assert!((rear - r).abs() < 1e-12 && (front - f).abs() < 1e-12, "u = {u}");
+            assert!(
+                (rear - r).abs() < 1e-12 && (front - f).abs() < 1e-12,
+                "u = {u}"
+            );
         }
         assert_eq!(awd_split(0.0, 1.5), (0.0, 0.0));
     }
@@ -185,7 +233,10 @@ mod tests {
     fn monotone_and_reference_factors_differ_only_above_twice_the_limit() {
         let lim = 0.2;
         for s in [0.2, 0.25, 0.3, 0.39] {
-            assert_eq!(reduction(s, lim, TractionControlFactor::Monotone), reduction(s, lim, TractionControlFactor::Reference));
+            assert_eq!(
+                reduction(s, lim, TractionControlFactor::Monotone),
+                reduction(s, lim, TractionControlFactor::Reference)
+            );
         }
         // At 1.5 s_lim: ((2 − 1.5))² = 0.25.
         assert!((reduction(0.3, lim, TractionControlFactor::Monotone) - 0.25).abs() < 1e-12);
@@ -210,12 +261,21 @@ mod tests {
 
     #[test]
     fn rwd_front_axle_only_brakes() {
-        let tc = TractionControl { slip_limit_front: 0.2, slip_limit_rear: 0.2, skid_limit: -0.2, factor: TractionControlFactor::Monotone, awd_rear_bias: 1.5 };
+        let tc = TractionControl {
+            slip_limit_front: 0.2,
+            slip_limit_rear: 0.2,
+            skid_limit: -0.2,
+            factor: TractionControlFactor::Monotone,
+            awd_rear_bias: 1.5,
+        };
         let c = tc.commands(Drive::Rwd, 0.5, 0.0, 0.3, 1.0);
         assert_eq!(c.throttle_front, 0.0);
         assert!((c.throttle_rear - 0.5 * 0.25).abs() < 1e-12);
         assert!(c.limited_rear);
         let b = tc.commands(Drive::Rwd, -0.4, 0.0, 0.0, 0.0);
-        assert_eq!((b.brake_front, b.brake_rear, b.throttle_rear), (-0.4, -0.4, 0.0));
+        assert_eq!(
+            (b.brake_front, b.brake_rear, b.throttle_rear),
+            (-0.4, -0.4, 0.0)
+        );
     }
 }

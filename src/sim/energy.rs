@@ -1,6 +1,6 @@
 //! Energy accounting over the main cycle (MODEL §11.2, §11.4).
 
-use super::engine::{ix, State};
+use super::engine::{State, ix};
 use super::outcome::Losses;
 
 /// Joules to watt-hours.
@@ -41,7 +41,14 @@ impl EnergyWindow {
     /// (battery − Σ losses − ΔE_mech) / battery (MODEL §11.4).
     pub fn residual(&self) -> f64 {
         let l = &self.losses_wh;
-        let sum = l.robot_tires + l.harrow_tires + l.tines + l.motor + l.drivetrain + l.brakes + l.battery + l.auxiliary;
+        let sum = l.robot_tires
+            + l.harrow_tires
+            + l.tines
+            + l.motor
+            + l.drivetrain
+            + l.brakes
+            + l.battery
+            + l.auxiliary;
         (self.battery_wh - sum - self.mechanical_change_wh) / self.battery_wh
     }
 

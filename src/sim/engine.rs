@@ -2,14 +2,16 @@
 //! the state at t_k (§2.4–2.5), then integrates the continuous states with ode3 (§2.3).
 
 use super::body::{self, AxleForces, HitchSystem};
-use super::control::{control_value, Commands, CycleReference};
-use super::kinematics::{point_velocity, wheel_point, Rotation, TineRowPose, Vec2};
-use super::model::{Model, G, MAX_TINE_ROWS, SPAWN_DEPTH_M, START_X_M};
+use super::control::{Commands, CycleReference, control_value};
+use super::kinematics::{Rotation, TineRowPose, Vec2, point_velocity, wheel_point};
+use super::model::{G, MAX_TINE_ROWS, Model, SPAWN_DEPTH_M, START_X_M};
 use super::outcome::Sample;
 use super::scenario::Drive;
 use super::terrain::{ExitPoint, OffGrid, Terrain};
-use super::tine::{draft_force, TineForce, TineSoil};
-use super::wheel_soil::{apply_low_speed_rules, contact_forces, slip_ratio, ContactForces, TireInstance};
+use super::tine::{TineForce, TineSoil, draft_force};
+use super::wheel_soil::{
+    ContactForces, TireInstance, apply_low_speed_rules, contact_forces, slip_ratio,
+};
 
 /// Indices of the continuous state vector (MODEL §2.1) and of the energy integrals of §11.4.
 pub mod ix {
@@ -127,7 +129,17 @@ impl From<OffGrid> for StepError {
 
 /// Per-tire forces of one instance with its rules applied (MODEL §4, §4.10).
 #[allow(clippy::too_many_arguments)]
-fn tire(m: &Model, instance: TireInstance, h: f64, slip: f64, speed: f64, spin: f64, radius: f64, width: f64, soil: &super::wheel_soil::ContactSoil) -> ContactForces {
+fn tire(
+    m: &Model,
+    instance: TireInstance,
+    h: f64,
+    slip: f64,
+    speed: f64,
+    spin: f64,
+    radius: f64,
+    width: f64,
+    soil: &super::wheel_soil::ContactSoil,
+) -> ContactForces {
     let mut f = contact_forces(h, slip, speed, radius, width, soil, &m.tire, &m.rule);
     let low_speed_factor = match instance {
         TireInstance::Front => m.drive != Drive::Fwd,
@@ -140,17 +152,54 @@ fn tire(m: &Model, instance: TireInstance, h: f64, slip: f64, speed: f64, spin: 
 
 /// Row-total Söhne forces: the normal tines in virgin soil below z = 0, the rut tines in the
 /// two-pass rut soil (MODEL §6.5, §8.6). Magnitudes.
-fn row_force(m: &Model, tines: f64, rut_tines: f64, depth: f64, rut_depth: f64, rut_cohesion: f64, speed: f64, angle: f64) -> TineForce {
+fn row_force(
+    m: &Model,
+    row: &TineRowGeometry,
+    depth: f64,
+    rut_depth: f64,
+    rut_cohesion: f64,
+    speed: f64,
+    angle: f64,
+) -> TineForce {
+    let (tines, rut_tines) = (row.tines, row.rut_tines);
     let g = G;
-    let normal = draft_force(depth, speed, angle, m.tine_width, m.tine_length, &m.tine_soil, g);
-    let rut_soil = TineSoil { cohesion_pa: rut_cohesion, ..m.tine_soil };
-    let rut = draft_force(rut_depth, speed, angle, m.tine_width, m.tine_length, &rut_soil, g);
-    TineForce { x: (tines - rut_tines) * normal.x + rut_tines * rut.x, z: (tines - rut_tines) * normal.z + rut_tines * rut.z }
+    let normal = draft_force(
+        depth,
+        speed,
+        angle,
+        m.tine_width,
+        m.tine_length,
+        &m.tine_soil,
+        g,
+    );
+    let rut_soil = TineSoil {
+        cohesion_pa: rut_cohesion,
+        ..m.tine_soil
+    };
+    let rut = draft_force(
+        rut_depth,
+        speed,
+        angle,
+        m.tine_width,
+        m.tine_length,
+        &rut_soil,
+        g,
+    );
+    TineForce {
+        x: (tines - rut_tines) * normal.x + rut_tines * rut.x,
+        z: (tines - rut_tines) * normal.z + rut_tines * rut.z,
+    }
 }
 
 /// The discrete part of a step at time `t` (MODEL §2.5 steps 1–10). Updates the ground grids and
 /// the cycle charts.
-pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle: &mut CycleReference) -> Result<Discrete, StepError> {
+pub fn discrete_step(
+    m: &Model,
+    t: f64,
+    y: &State,
+    terrain: &mut Terrain,
+    cycle: &mut CycleReference,
+) -> Result<Discrete, StepError> {
     let c = Vec2::new(y[ix::X], y[ix::Z]);
     let v = Vec2::new(y[ix::VX], y[ix::VZ]);
     let (omega, omega_t) = (y[ix::OMEGA], y[ix::HARROW_OMEGA]);
@@ -159,39 +208,111 @@ pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle:
 
     // 1. Kinematics (MODEL §3).
     let rot = Rotation::new(y[ix::PITCH]);
-    let front = wheel_point(c.add(rot.apply(m.front_wheel)), m.radius, c, v, omega);
-    let rear = wheel_point(c.add(rot.apply(m.rear_wheel)), m.radius, c, v, omega);
+    let front = wheel_point(c + rot.apply(m.front_wheel), m.radius, c, v, omega);
+    let rear = wheel_point(c + rot.apply(m.rear_wheel), m.radius, c, v, omega);
     let hook_offset = rot.apply(m.hook);
-    let k = c.add(hook_offset);
+    let k = c + hook_offset;
     let v_k = point_velocity(v, omega, hook_offset);
     let rot_t = Rotation::new(y[ix::HARROW_PITCH]);
-    let harrow_cog = k.add(rot_t.apply(m.harrow_cog));
-    let harrow_wheel = wheel_point(k.add(rot_t.apply(m.harrow_wheel)), m.harrow_radius, k, v_k, omega_t);
+    let harrow_cog = k + rot_t.apply(m.harrow_cog);
+    let harrow_wheel = wheel_point(
+        k + rot_t.apply(m.harrow_wheel),
+        m.harrow_radius,
+        k,
+        v_k,
+        omega_t,
+    );
     let mut rows = [TineRowPose::default(); MAX_TINE_ROWS];
     for (pose, g) in rows.iter_mut().zip(&m.rows[..m.row_count]) {
-        let tip = k.add(rot_t.apply(g.tip));
-        let top = k.add(rot_t.apply(g.top));
-        let tip_velocity = point_velocity(v_k, omega_t, tip.sub(k));
+        let tip = k + rot_t.apply(g.tip);
+        let top = k + rot_t.apply(g.top);
+        let tip_velocity = point_velocity(v_k, omega_t, tip - k);
         *pose = super::kinematics::tine_row_pose(tip, top, tip_velocity, m.reference_tine_angle);
     }
 
     // 2. Slip ratios (MODEL §5): absolute wheel speed = spin + body pitch rate.
-    let slip_front = slip_ratio(m.radius, speed, front.velocity.x, spin_f + omega, m.slip_blend_robot);
-    let slip_rear = slip_ratio(m.radius, speed, rear.velocity.x, spin_r + omega, m.slip_blend_robot);
-    let slip_harrow = slip_ratio(m.harrow_radius, speed, harrow_wheel.velocity.x, spin_h + omega_t, m.slip_blend_harrow);
+    let slip_front = slip_ratio(
+        m.radius,
+        speed,
+        front.velocity.x,
+        spin_f + omega,
+        m.slip_blend_robot,
+    );
+    let slip_rear = slip_ratio(
+        m.radius,
+        speed,
+        rear.velocity.x,
+        spin_r + omega,
+        m.slip_blend_robot,
+    );
+    let slip_harrow = slip_ratio(
+        m.harrow_radius,
+        speed,
+        harrow_wheel.velocity.x,
+        spin_h + omega_t,
+        m.slip_blend_harrow,
+    );
 
     // 3. Ground reads (MODEL §6.3): rut height and rut soil under the rear wheel.
-    let rut = terrain.rear.mean_round(rear.bottom.x - m.radius, rear.bottom.x + m.radius)?;
-    let rear_soil = m.soil.with_rut(rut.cohesion_pa, rut.unit_weight_n_m3, rut.shear_modulus_m);
+    let rut = terrain
+        .rear
+        .mean_round(rear.bottom.x - m.radius, rear.bottom.x + m.radius)?;
+    let rear_soil = m
+        .soil
+        .with_rut(rut.cohesion_pa, rut.unit_weight_n_m3, rut.shear_modulus_m);
 
     // 4.–5. Tire forces, damping and application points (MODEL §4, §7.3, §8.2).
-    let tf = tire(m, TireInstance::Front, front.bottom.z, slip_front, speed, spin_f, m.radius, m.width, &m.soil);
-    let tr = tire(m, TireInstance::Rear, rear.bottom.z - rut.height_m, slip_rear, speed, spin_r, m.radius, m.width, &rear_soil);
-    let th = tire(m, TireInstance::Harrow, harrow_wheel.bottom.z, slip_harrow, speed, spin_h, m.harrow_radius, m.harrow_width, &m.soil);
+    let tf = tire(
+        m,
+        TireInstance::Front,
+        front.bottom.z,
+        slip_front,
+        speed,
+        spin_f,
+        m.radius,
+        m.width,
+        &m.soil,
+    );
+    let tr = tire(
+        m,
+        TireInstance::Rear,
+        rear.bottom.z - rut.height_m,
+        slip_rear,
+        speed,
+        spin_r,
+        m.radius,
+        m.width,
+        &rear_soil,
+    );
+    let th = tire(
+        m,
+        TireInstance::Harrow,
+        harrow_wheel.bottom.z,
+        slip_harrow,
+        speed,
+        spin_h,
+        m.harrow_radius,
+        m.harrow_width,
+        &m.soil,
+    );
     let damping = |bottom_z: f64, vz: f64, gain: f64| if bottom_z > 0.0 { 0.0 } else { gain * vz };
-    let fa = body::robot_axle(&tf, front.bottom, m.radius, damping(front.bottom.z, front.velocity.z, m.axle_damping));
-    let ra = body::robot_axle(&tr, rear.bottom, m.radius, damping(rear.bottom.z, rear.velocity.z, m.axle_damping));
-    let harrow_damping = damping(harrow_wheel.bottom.z, harrow_wheel.velocity.z, m.harrow_damping);
+    let fa = body::robot_axle(
+        &tf,
+        front.bottom,
+        m.radius,
+        damping(front.bottom.z, front.velocity.z, m.axle_damping),
+    );
+    let ra = body::robot_axle(
+        &tr,
+        rear.bottom,
+        m.radius,
+        damping(rear.bottom.z, rear.velocity.z, m.axle_damping),
+    );
+    let harrow_damping = damping(
+        harrow_wheel.bottom.z,
+        harrow_wheel.velocity.z,
+        m.harrow_damping,
+    );
     let ha = body::harrow_axle(&th, harrow_wheel.bottom, m.harrow_radius, harrow_damping);
 
     // 6. Tines (MODEL §6.4 step 3, §8.5–8.6), forces on the harrow.
@@ -206,7 +327,15 @@ pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle:
         let vt = p.tip_velocity.x;
         let (mut fx, mut fz) = (0.0, 0.0);
         if vt > 0.0 {
-            let f = row_force(m, g.tines, g.rut_tines, -p.tip.z, -(p.tip.z - ground.height_m), ground.cohesion_pa, vt, p.angle);
+            let f = row_force(
+                m,
+                g,
+                -p.tip.z,
+                -(p.tip.z - ground.height_m),
+                ground.cohesion_pa,
+                vt,
+                p.angle,
+            );
             let gate = (10.0 * vt).tanh();
             fx = -gate * f.x;
             fz = -gate * f.z;
@@ -216,7 +345,8 @@ pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle:
         }
         rows_fx += fx;
         rows_fz += fz;
-        rows_moment += fx * (p.force_point.z - harrow_cog.z) + fz * (harrow_cog.x - p.force_point.x);
+        rows_moment +=
+            fx * (p.force_point.z - harrow_cog.z) + fz * (harrow_cog.x - p.force_point.x);
         tine_fx[i] = fx;
         tine_fz[i] = fz;
         tine_tip_z[i] = p.tip.z;
@@ -226,7 +356,9 @@ pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle:
     // 7. Driver (MODEL §9).
     let reference = cycle.reference(&m.cycle, t, y[ix::PRE_DISTANCE], y[ix::MAIN_DISTANCE]);
     let u = control_value(m.p_gain, reference, speed);
-    let commands = m.traction.commands(m.drive, u, slip_front, slip_rear, reference);
+    let commands = m
+        .traction
+        .commands(m.drive, u, slip_front, slip_rear, reference);
 
     // 8. The hitch: the coupled linear system (MODEL §8.3).
     let robot_fx = fa.longitudinal() + ra.longitudinal();
@@ -239,7 +371,7 @@ pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle:
         harrow_pitch_inertia: m.harrow_inertia,
         g: G,
         r: hook_offset,
-        q: k.sub(harrow_cog),
+        q: k - harrow_cog,
         omega,
         omega_harrow: omega_t,
         robot_fx,
@@ -258,7 +390,11 @@ pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle:
         z_m: bottom.z + m.radius * (1.0 - m.tire.exit_angle_rad.cos()),
     };
     let front_exit = exit(front.bottom);
-    let second_exit = if m.second_pass_rear { exit(rear.bottom) } else { front_exit };
+    let second_exit = if m.second_pass_rear {
+        exit(rear.bottom)
+    } else {
+        front_exit
+    };
     terrain.update(front_exit, slip_front, second_exit, slip_rear)?;
 
     let held = Held {
@@ -279,7 +415,7 @@ pub fn discrete_step(m: &Model, t: f64, y: &State, terrain: &mut Terrain, cycle:
         robot_fz,
         robot_moment,
         hook_offset,
-        harrow_cog_offset: harrow_cog.sub(k),
+        harrow_cog_offset: (harrow_cog - k),
         harrow_tire_fx: ha.longitudinal(),
         harrow_tire_fz: ha.vertical(),
         harrow_tire_moment,
@@ -326,7 +462,13 @@ pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
     d[ix::VZ] = held.a_z;
     d[ix::PITCH] = omega;
     // MODEL §7.2: moment arms follow the continuous CoG position, forces are held.
-    d[ix::OMEGA] = held.alpha + if m.continuous_pitch_arms { ((y[ix::X] - held.x_k) * held.sum_fz - (y[ix::Z] - held.z_k) * held.sum_fx) / m.pitch_inertia } else { 0.0 };
+    d[ix::OMEGA] = held.alpha
+        + if m.continuous_pitch_arms {
+            ((y[ix::X] - held.x_k) * held.sum_fz - (y[ix::Z] - held.z_k) * held.sum_fx)
+                / m.pitch_inertia
+        } else {
+            0.0
+        };
     d[ix::HARROW_PITCH] = omega_t;
     d[ix::HARROW_OMEGA] = held.alpha_harrow;
 
@@ -335,10 +477,22 @@ pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
     let spin_r = y[ix::SPIN_REAR].max(0.0);
     let spin_h = y[ix::SPIN_HARROW].max(0.0);
     let cmd = &held.commands;
-    let front = m.front_drive.state(spin_f, cmd.throttle_front, cmd.brake_front);
-    let rear = m.rear_drive.state(spin_r, cmd.throttle_rear, cmd.brake_rear);
-    d[ix::SPIN_FRONT] = spin_rate(spin_f, front.axle_torque_nm - 2.0 * held.torque_front, m.front_inertia);
-    d[ix::SPIN_REAR] = spin_rate(spin_r, rear.axle_torque_nm - 2.0 * held.torque_rear, m.rear_inertia);
+    let front = m
+        .front_drive
+        .state(spin_f, cmd.throttle_front, cmd.brake_front);
+    let rear = m
+        .rear_drive
+        .state(spin_r, cmd.throttle_rear, cmd.brake_rear);
+    d[ix::SPIN_FRONT] = spin_rate(
+        spin_f,
+        front.axle_torque_nm - 2.0 * held.torque_front,
+        m.front_inertia,
+    );
+    d[ix::SPIN_REAR] = spin_rate(
+        spin_r,
+        rear.axle_torque_nm - 2.0 * held.torque_rear,
+        m.rear_inertia,
+    );
     d[ix::SPIN_HARROW] = spin_rate(spin_h, -2.0 * held.torque_harrow, m.harrow_wheel_inertia);
 
     // MODEL §10.5: battery.
@@ -350,12 +504,18 @@ pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
 
     // MODEL §9.1: distances.
     d[ix::PRE_DISTANCE] = vx;
-    d[ix::MAIN_DISTANCE] = if held.main_start.is_some_and(|s| t > s) { vx } else { 0.0 };
+    d[ix::MAIN_DISTANCE] = if held.main_start.is_some_and(|s| t > s) {
+        vx
+    } else {
+        0.0
+    };
 
     // MODEL §11.4: energy integrals.
     d[ix::AUXILIARY] = m.auxiliary_w;
-    d[ix::MOTOR_LOSS] = (front.electrical_power_w - front.motor_power_w) + (rear.electrical_power_w - rear.motor_power_w);
-    d[ix::GEAR_LOSS] = (front.motor_power_w - front.gear_torque_nm * spin_f) + (rear.motor_power_w - rear.gear_torque_nm * spin_r);
+    d[ix::MOTOR_LOSS] = (front.electrical_power_w - front.motor_power_w)
+        + (rear.electrical_power_w - rear.motor_power_w);
+    d[ix::GEAR_LOSS] = (front.motor_power_w - front.gear_torque_nm * spin_f)
+        + (rear.motor_power_w - rear.gear_torque_nm * spin_r);
     d[ix::BRAKE_LOSS] = -(front.brake_torque_nm * spin_f + rear.brake_torque_nm * spin_r);
     d[ix::AXLE_INPUT] = 2.0 * (held.torque_front * spin_f + held.torque_rear * spin_r);
     d[ix::BODY_POWER] = held.robot_fx * vx + held.robot_fz * vz + held.robot_moment * omega;
@@ -363,7 +523,9 @@ pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
     // forces and moments deliver to the harrow body (moving with its CoG velocity v_T).
     let v_k = point_velocity(Vec2::new(vx, vz), omega, held.hook_offset);
     let v_t = point_velocity(v_k, omega_t, held.harrow_cog_offset);
-    let harrow_tire_power = held.harrow_tire_fx * v_t.x + held.harrow_tire_fz * v_t.z + held.harrow_tire_moment * omega_t;
+    let harrow_tire_power = held.harrow_tire_fx * v_t.x
+        + held.harrow_tire_fz * v_t.z
+        + held.harrow_tire_moment * omega_t;
     d[ix::HARROW_TIRE_LOSS] = 2.0 * held.torque_harrow * spin_h - harrow_tire_power;
     d[ix::TINE_WORK] = -(held.tine_fx * v_t.x + held.tine_fz * v_t.z + held.tine_moment * omega_t);
     d[ix::REGENERATED] = (-front.electrical_power_w).max(0.0) + (-rear.electrical_power_w).max(0.0);
@@ -402,15 +564,21 @@ pub fn mechanical_energy(m: &Model, y: &State) -> f64 {
     let v = Vec2::new(y[ix::VX], y[ix::VZ]);
     let omega = y[ix::OMEGA];
     let omega_t = y[ix::HARROW_OMEGA];
-    let robot = 0.5 * m.mass * (v.x * v.x + v.z * v.z) + 0.5 * m.pitch_inertia * omega * omega + m.mass * G * y[ix::Z];
+    let robot = 0.5 * m.mass * (v.x * v.x + v.z * v.z)
+        + 0.5 * m.pitch_inertia * omega * omega
+        + m.mass * G * y[ix::Z];
     let wheels = 0.5
-        * (m.front_inertia * y[ix::SPIN_FRONT].powi(2) + m.rear_inertia * y[ix::SPIN_REAR].powi(2) + m.harrow_wheel_inertia * y[ix::SPIN_HARROW].powi(2));
+        * (m.front_inertia * y[ix::SPIN_FRONT].powi(2)
+            + m.rear_inertia * y[ix::SPIN_REAR].powi(2)
+            + m.harrow_wheel_inertia * y[ix::SPIN_HARROW].powi(2));
     let hook_offset = Rotation::new(y[ix::PITCH]).apply(m.hook);
     let v_k = point_velocity(v, omega, hook_offset);
     let cog_offset = Rotation::new(y[ix::HARROW_PITCH]).apply(m.harrow_cog);
     let v_t = point_velocity(v_k, omega_t, cog_offset);
     let cog_z = y[ix::Z] + hook_offset.z + cog_offset.z;
-    let harrow = 0.5 * m.harrow_mass * (v_t.x * v_t.x + v_t.z * v_t.z) + 0.5 * m.harrow_inertia * omega_t * omega_t + m.harrow_mass * G * cog_z;
+    let harrow = 0.5 * m.harrow_mass * (v_t.x * v_t.x + v_t.z * v_t.z)
+        + 0.5 * m.harrow_inertia * omega_t * omega_t
+        + m.harrow_mass * G * cog_z;
     robot + wheels + harrow
 }
 
@@ -419,8 +587,12 @@ pub fn sample(m: &Model, t: f64, y: &State, d: &Discrete) -> Sample {
     let cmd = &d.held.commands;
     let spin_f = y[ix::SPIN_FRONT];
     let spin_r = y[ix::SPIN_REAR];
-    let front = m.front_drive.state(spin_f, cmd.throttle_front, cmd.brake_front);
-    let rear = m.rear_drive.state(spin_r, cmd.throttle_rear, cmd.brake_rear);
+    let front = m
+        .front_drive
+        .state(spin_f, cmd.throttle_front, cmd.brake_front);
+    let rear = m
+        .rear_drive
+        .state(spin_r, cmd.throttle_rear, cmd.brake_rear);
     let power = m.auxiliary_w + front.electrical_power_w + rear.electrical_power_w;
     let b = m.battery.state(y[ix::SOD], power);
     let last = m.row_count - 1;

@@ -11,12 +11,20 @@ impl Vec2 {
     pub const fn new(x: f64, z: f64) -> Self {
         Vec2 { x, z }
     }
+}
+
+impl std::ops::Add for Vec2 {
+    type Output = Vec2;
     #[inline]
-    pub fn add(self, o: Vec2) -> Vec2 {
+    fn add(self, o: Vec2) -> Vec2 {
         Vec2::new(self.x + o.x, self.z + o.z)
     }
+}
+
+impl std::ops::Sub for Vec2 {
+    type Output = Vec2;
     #[inline]
-    pub fn sub(self, o: Vec2) -> Vec2 {
+    fn sub(self, o: Vec2) -> Vec2 {
         Vec2::new(self.x - o.x, self.z - o.z)
     }
 }
@@ -36,7 +44,10 @@ impl Rotation {
     }
     #[inline]
     pub fn apply(&self, p: Vec2) -> Vec2 {
-        Vec2::new(self.cos * p.x + self.sin * p.z, -self.sin * p.x + self.cos * p.z)
+        Vec2::new(
+            self.cos * p.x + self.sin * p.z,
+            -self.sin * p.x + self.cos * p.z,
+        )
     }
 }
 
@@ -57,9 +68,18 @@ pub struct WheelPoint {
 /// Bottom point of a wheel with centre `centre` and radius `radius`: vertically below the
 /// centre in the world frame, moving with the body about `origin`.
 #[inline]
-pub fn wheel_point(centre: Vec2, radius: f64, origin: Vec2, v_origin: Vec2, omega: f64) -> WheelPoint {
+pub fn wheel_point(
+    centre: Vec2,
+    radius: f64,
+    origin: Vec2,
+    v_origin: Vec2,
+    omega: f64,
+) -> WheelPoint {
     let bottom = Vec2::new(centre.x, centre.z - radius);
-    WheelPoint { bottom, velocity: point_velocity(v_origin, omega, bottom.sub(origin)) }
+    WheelPoint {
+        bottom,
+        velocity: point_velocity(v_origin, omega, bottom - origin),
+    }
 }
 
 /// One tine row's geometry at an instant (MODEL §3.4).
@@ -77,9 +97,18 @@ pub struct TineRowPose {
 
 /// Pose of a tine row from its tip and top points; `reference_angle` selects δ = arcsin(slope)
 /// (MODEL §3.4, D5) over the geometric δ = −atan(slope).
-pub fn tine_row_pose(tip: Vec2, top: Vec2, tip_velocity: Vec2, reference_angle: bool) -> TineRowPose {
+pub fn tine_row_pose(
+    tip: Vec2,
+    top: Vec2,
+    tip_velocity: Vec2,
+    reference_angle: bool,
+) -> TineRowPose {
     let slope = (tip.z - top.z) / (tip.x - top.x);
-    let angle = if reference_angle { -slope.asin() } else { -slope.atan() };
+    let angle = if reference_angle {
+        -slope.asin()
+    } else {
+        -slope.atan()
+    };
     let force_point = if top.z >= 0.0 {
         // Half-way between the tip and the original ground, on the tine line.
         let z = tip.z / 2.0;
@@ -88,7 +117,13 @@ pub fn tine_row_pose(tip: Vec2, top: Vec2, tip_velocity: Vec2, reference_angle: 
     } else {
         Vec2::new(0.5 * (tip.x + top.x), 0.5 * (tip.z + top.z))
     };
-    TineRowPose { tip, top, angle, tip_velocity, force_point }
+    TineRowPose {
+        tip,
+        top,
+        angle,
+        tip_velocity,
+        force_point,
+    }
 }
 
 #[cfg(test)]
@@ -124,7 +159,10 @@ mod tests {
     fn rotation_is_nose_down_positive() {
         let r = Rotation::new(0.1);
         let front = r.apply(Vec2::new(1.0, 0.0));
-        assert!(front.z < 0.0, "a point ahead of the CoG moves down for positive pitch");
+        assert!(
+            front.z < 0.0,
+            "a point ahead of the CoG moves down for positive pitch"
+        );
         let v = point_velocity(Vec2::new(1.0, 0.0), 2.0, Vec2::new(0.5, -0.3));
         assert!((v.x - (1.0 - 0.6)).abs() < 1e-12 && (v.z + 1.0).abs() < 1e-12);
     }

@@ -25,5 +25,5 @@ pub mod tine;
 pub mod wheel_soil;
 
 pub use outcome::{FailureReason, Outcome};
-pub use run::{simulate, Flow, Observer, Progress, SimError, Unobserved, MODEL_VERSION};
+pub use run::{Flow, MODEL_VERSION, Observer, Progress, SimError, Unobserved, simulate};
 pub use scenario::Scenario;

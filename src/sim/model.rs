@@ -104,7 +104,11 @@ pub struct Model {
 }
 
 fn motor_model(m: &Motor) -> MotorModel {
-    let rating = MotorRating { max_torque_nm: m.max_torque_nm, max_power_w: m.max_power_kw * 1000.0, max_speed_rad_s: m.max_speed_rad_s };
+    let rating = MotorRating {
+        max_torque_nm: m.max_torque_nm,
+        max_power_w: m.max_power_kw * 1000.0,
+        max_speed_rad_s: m.max_speed_rad_s,
+    };
     let torque_curve = match &m.torque_curve {
         Some(t) => Table1::new(t.speed_rad_s.clone(), t.max_torque_nm.clone()),
         None => {
@@ -119,7 +123,10 @@ fn motor_model(m: &Motor) -> MotorModel {
             Table2::new(w, t, &e)
         }
     };
-    MotorModel { torque_curve, efficiency }
+    MotorModel {
+        torque_curve,
+        efficiency,
+    }
 }
 
 /// The wheel–soil view of a scenario soil (virgin).
@@ -162,7 +169,10 @@ impl Model {
         let wheel_z = r.wheel_radius_m - r.cog_height_m;
         let front_wheel = Vec2::new(l_f, wheel_z);
         let rear_wheel = Vec2::new(l_f - r.wheelbase_m, wheel_z);
-        let hook = Vec2::new(l_f - r.wheelbase_m - r.hitch.behind_rear_axle_m, -r.hitch.below_cog_m);
+        let hook = Vec2::new(
+            l_f - r.wheelbase_m - r.hitch.behind_rear_axle_m,
+            -r.hitch.below_cog_m,
+        );
         let hook_height = r.cog_height_m - r.hitch.below_cog_m;
 
         let motor = motor_model(&r.motor);
@@ -178,11 +188,21 @@ impl Model {
 
         let battery = match &r.battery.table {
             Some(t) => {
-                let mean_ocv = t.open_circuit_voltage_v.iter().sum::<f64>() / t.open_circuit_voltage_v.len() as f64;
+                let mean_ocv = t.open_circuit_voltage_v.iter().sum::<f64>()
+                    / t.open_circuit_voltage_v.len() as f64;
                 BatteryModel {
-                    open_circuit_voltage: Table1::new(t.state_of_discharge.clone(), t.open_circuit_voltage_v.clone()),
-                    resistance_discharge: Table1::new(t.state_of_discharge.clone(), t.resistance_discharge_ohm.clone()),
-                    resistance_charge: Table1::new(t.state_of_discharge.clone(), t.resistance_charge_ohm.clone()),
+                    open_circuit_voltage: Table1::new(
+                        t.state_of_discharge.clone(),
+                        t.open_circuit_voltage_v.clone(),
+                    ),
+                    resistance_discharge: Table1::new(
+                        t.state_of_discharge.clone(),
+                        t.resistance_discharge_ohm.clone(),
+                    ),
+                    resistance_charge: Table1::new(
+                        t.state_of_discharge.clone(),
+                        t.resistance_charge_ohm.clone(),
+                    ),
                     capacity_ah: r.battery.capacity_ah,
                     nominal_voltage_v: t.nominal_voltage_v.unwrap_or(mean_ocv),
                 }
@@ -190,8 +210,14 @@ impl Model {
             None => {
                 let p = nmc_pack::nmc_pack(r.battery.cells_in_series, r.battery.capacity_ah);
                 BatteryModel {
-                    open_circuit_voltage: Table1::new(p.state_of_discharge.clone(), p.open_circuit_voltage_v),
-                    resistance_discharge: Table1::new(p.state_of_discharge.clone(), p.resistance_discharge_ohm),
+                    open_circuit_voltage: Table1::new(
+                        p.state_of_discharge.clone(),
+                        p.open_circuit_voltage_v,
+                    ),
+                    resistance_discharge: Table1::new(
+                        p.state_of_discharge.clone(),
+                        p.resistance_discharge_ohm,
+                    ),
                     resistance_charge: Table1::new(p.state_of_discharge, p.resistance_charge_ohm),
                     capacity_ah: p.capacity_ah,
                     nominal_voltage_v: p.nominal_voltage_v,
@@ -203,7 +229,12 @@ impl Model {
         // at the ground / set depth when the hitch stands at nominal height.
         let angle = imp.tine_angle_deg * deg;
         let tip_z = -hook_height - imp.set_depth_m;
-        let mut rows = [TineRowGeometry { top: Vec2::default(), tip: Vec2::default(), tines: 0.0, rut_tines: 0.0 }; MAX_TINE_ROWS];
+        let mut rows = [TineRowGeometry {
+            top: Vec2::default(),
+            tip: Vec2::default(),
+            tines: 0.0,
+            rut_tines: 0.0,
+        }; MAX_TINE_ROWS];
         for (slot, row) in rows.iter_mut().zip(&imp.tine_rows) {
             *slot = TineRowGeometry {
                 top: Vec2::new(-row.behind_hitch_m, tip_z + imp.tine_length_m * angle.sin()),
@@ -230,8 +261,15 @@ impl Model {
         let decel_time = speed / c.deceleration_m_s2;
         let accel_dist = 0.5 * c.acceleration_m_s2 * accel_time.powi(2);
         let decel_dist = 0.5 * c.deceleration_m_s2 * decel_time.powi(2);
-        let cycle_total_time = c.settle_time_s + pre_accel_time + pre_cruise_time + pre_decel_time + c.main_cycle_delay_s
-            + accel_time + (c.distance_m - accel_dist).max(0.0) / speed + decel_time + c.end_delay_s;
+        let cycle_total_time = c.settle_time_s
+            + pre_accel_time
+            + pre_cruise_time
+            + pre_decel_time
+            + c.main_cycle_delay_s
+            + accel_time
+            + (c.distance_m - accel_dist).max(0.0) / speed
+            + decel_time
+            + c.end_delay_s;
         let cycle_dist = START_X_M + pre.distance_m + c.distance_m + decel_dist + GRID_MARGIN_M;
         let grid_points = (cycle_dist / s.numerics.ground_resolution_m).floor() as usize + 1;
 
@@ -276,8 +314,17 @@ impl Model {
                 friction_angle_rad: soil.friction_angle_deg * deg,
                 tine_friction: soil.tine_friction,
             },
-            virgin: Cell { height_m: 0.0, unit_weight_n_m3: soil.unit_weight_n_m3, cohesion_pa: soil.cohesion_pa, shear_modulus_m: soil.shear_modulus_m },
-            multipass: MultipassConstants { k1: soil.multipass.k1, k2: soil.multipass.k2, k3: soil.multipass.k3 },
+            virgin: Cell {
+                height_m: 0.0,
+                unit_weight_n_m3: soil.unit_weight_n_m3,
+                cohesion_pa: soil.cohesion_pa,
+                shear_modulus_m: soil.shear_modulus_m,
+            },
+            multipass: MultipassConstants {
+                k1: soil.multipass.k1,
+                k2: soil.multipass.k2,
+                k3: soil.multipass.k3,
+            },
             slip_blend_robot: SLIP_BLEND_PER_RADIUS_ROBOT * r.wheel_radius_m,
             slip_blend_harrow: SLIP_BLEND_PER_RADIUS_HARROW * imp.wheel_radius_m,
             cycle: CycleConstants {
@@ -304,10 +351,16 @@ impl Model {
                 awd_rear_bias: s.controller.awd_rear_bias,
             },
             h,
-            rule: Rule::new(s.numerics.quadrature, s.numerics.trapezoid_points_per_degree),
+            rule: Rule::new(
+                s.numerics.quadrature,
+                s.numerics.trapezoid_points_per_degree,
+            ),
             grid_points,
             grid_resolution: s.numerics.ground_resolution_m,
-            series_every: s.numerics.series_interval_s.map(|dt| ((dt / h).round() as u64).max(1)),
+            series_every: s
+                .numerics
+                .series_interval_s
+                .map(|dt| ((dt / h).round() as u64).max(1)),
             stall_timeout_s: s.numerics.stall_timeout_s,
             reference_tine_angle: s.options.tine_angle == TineAngle::Reference,
             second_pass_rear: s.options.second_pass == SecondPass::RearWheel,
@@ -318,6 +371,8 @@ impl Model {
     /// Grid index written last before the run starts (`index_init`, MODEL §6.1), 0-based, for a
     /// wheel at body offset `wheel_x` from the CoG.
     pub fn initial_exit_index(&self, wheel_x: f64) -> usize {
-        ((START_X_M + wheel_x + self.radius * self.tire.exit_angle_rad.sin()) / self.grid_resolution).round() as usize
+        ((START_X_M + wheel_x + self.radius * self.tire.exit_angle_rad.sin())
+            / self.grid_resolution)
+            .round() as usize
     }
 }

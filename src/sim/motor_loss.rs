@@ -43,8 +43,11 @@ const COPPER_LOSS_AT_MAX_TORQUE_FRAC: f64 = 0.03;
 /// surface/interior-magnet value.)
 const FIELD_WEAKENING_D_CURRENT_PU: f64 = 0.3;
 
-/// Iron loss at base speed with full magnet flux, as a fraction of rated power.
-const IRON_LOSS_AT_BASE_FRAC: f64 = 0.015;
+/// Iron loss at base speed with full magnet flux, as a fraction of rated power. Core losses of
+/// laminated silicon-steel PM machines of a few kW are typically 0.5–1.5 % of the rating at the
+/// base speed; 0.8 % keeps the light-load efficiency (where a field robot cruises, 5–20 % torque)
+/// near 90 %, as measured maps of such drives show.
+const IRON_LOSS_AT_BASE_FRAC: f64 = 0.008;
 
 /// Share of the base-speed iron loss that is hysteresis (the rest is eddy current).
 /// At low electrical frequency (a few hundred Hz) hysteresis dominates in
@@ -72,12 +75,6 @@ const INVERTER_STANDBY_W: f64 = 15.0;
 /// Efficiency clamp applied to the map.
 const EFFICIENCY_MIN: f64 = 0.3;
 const EFFICIENCY_MAX: f64 = 0.99;
-
-/// Map grid size (speed and torque breakpoints).
-const MAP_POINTS: usize = 11;
-
-/// Zero-power grid points are evaluated at this fraction of the grid step.
-const ZERO_POINT_STEP_FRACTION: f64 = 0.1;
 
 /// Base (corner) speed: the speed where the constant-torque limit meets the
 /// constant-power limit, capped at the maximum speed.
@@ -130,33 +127,38 @@ pub fn torque_curve(r: &MotorRating) -> (Vec<f64>, Vec<f64>) {
     (speeds, torques)
 }
 
+/// Breakpoints of the map as fractions of the maximum torque and speed: dense at light load,
+/// where a field robot's motor spends most of its time (5–20 % torque at cruise), so that linear
+/// interpolation between the breakpoints follows the loss model closely there.
+const MAP_FRACTIONS: [f64; 15] = [
+    0.0, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0,
+];
+
 /// Motor+inverter efficiency map (battery-side efficiency, the same for motoring and generating).
-/// Returns (speed_rad_s breakpoints 0..=max_speed, torque_nm breakpoints 0..=max_torque, efficiency[i_speed][j_torque]).
-/// 11 speed and 11 torque breakpoints, evenly spaced.
+/// Returns (speed_rad_s breakpoints 0..=max_speed, torque_nm breakpoints 0..=max_torque,
+/// efficiency[i_speed][j_torque]) on the breakpoints of [`MAP_FRACTIONS`].
 ///
 /// Conventions for grid points where the efficiency is not defined by the model:
-/// * zero mechanical power (speed 0 or torque 0): evaluated at
-///   max(speed, 0.1·Δspeed) and max(torque, 0.1·Δtorque), i.e. at a tenth of a
-///   grid step, so that interpolating next to the axes gives the low-load value;
+/// * zero mechanical power (speed 0 or torque 0): evaluated at half the first non-zero
+///   breakpoint, so that interpolating next to the axes gives the light-load value;
 /// * outside the max-torque envelope (torque above P_max/ω): evaluated at the
 ///   envelope torque at that speed, because the motor cannot run there and an
 ///   over-envelope extrapolation of the loss model would be meaningless.
 ///
 /// The result is clamped to [0.3, 0.99].
 pub fn efficiency_map(r: &MotorRating) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
-    let n = MAP_POINTS;
-    let dw = r.max_speed_rad_s / (n - 1) as f64;
-    let dt = r.max_torque_nm / (n - 1) as f64;
-    let speeds: Vec<f64> = (0..n).map(|i| dw * i as f64).collect();
-    let torques: Vec<f64> = (0..n).map(|j| dt * j as f64).collect();
-    let mut eff = Vec::with_capacity(n);
+    let speeds: Vec<f64> = MAP_FRACTIONS
+        .iter()
+        .map(|f| f * r.max_speed_rad_s)
+        .collect();
+    let torques: Vec<f64> = MAP_FRACTIONS.iter().map(|f| f * r.max_torque_nm).collect();
+    let (w_min, t_min) = (0.5 * speeds[1], 0.5 * torques[1]);
+    let mut eff = Vec::with_capacity(speeds.len());
     for &w_grid in &speeds {
-        let w = w_grid.max(ZERO_POINT_STEP_FRACTION * dw);
-        let mut row = Vec::with_capacity(n);
+        let w = w_grid.max(w_min);
+        let mut row = Vec::with_capacity(torques.len());
         for &t_grid in &torques {
-            let t = t_grid
-                .max(ZERO_POINT_STEP_FRACTION * dt)
-                .min(max_torque_at(r, w));
+            let t = t_grid.max(t_min).min(max_torque_at(r, w));
             let p_mech = w * t;
             let p_loss = loss_power_w(r, w, t);
             row.push((p_mech / (p_mech + p_loss)).clamp(EFFICIENCY_MIN, EFFICIENCY_MAX));
@@ -216,7 +218,8 @@ fn iron_loss_w(r: &MotorRating, speed_rad_s: f64) -> f64 {
 /// Mechanical loss [W]: b·ω + c·ω³, sized at max speed.
 fn mechanical_loss_w(r: &MotorRating, speed_rad_s: f64) -> f64 {
     let x = speed_rad_s / r.max_speed_rad_s;
-    r.max_power_w * (FRICTION_LOSS_AT_MAX_SPEED_FRAC * x + WINDAGE_LOSS_AT_MAX_SPEED_FRAC * x * x * x)
+    r.max_power_w
+        * (FRICTION_LOSS_AT_MAX_SPEED_FRAC * x + WINDAGE_LOSS_AT_MAX_SPEED_FRAC * x * x * x)
 }
 
 /// Inverter loss [W]: (conduction + switching) ∝ current, plus standby.
@@ -241,8 +244,16 @@ pub fn loss_power_w(r: &MotorRating, speed_rad_s: f64, torque_nm: f64) -> f64 {
 mod tests {
     use super::*;
 
-    const SMALL: MotorRating = MotorRating { max_torque_nm: 80.0, max_power_w: 6000.0, max_speed_rad_s: 314.159 };
-    const BIG: MotorRating = MotorRating { max_torque_nm: 160.0, max_power_w: 12000.0, max_speed_rad_s: 314.159 };
+    const SMALL: MotorRating = MotorRating {
+        max_torque_nm: 80.0,
+        max_power_w: 6000.0,
+        max_speed_rad_s: 314.159,
+    };
+    const BIG: MotorRating = MotorRating {
+        max_torque_nm: 160.0,
+        max_power_w: 12000.0,
+        max_speed_rad_s: 314.159,
+    };
 
     fn peak(map: &[Vec<f64>]) -> f64 {
         map.iter().flatten().cloned().fold(0.0, f64::max)
@@ -277,13 +288,12 @@ mod tests {
     fn map_shape_and_bounds() {
         for r in [SMALL, BIG] {
             let (w, t, e) = efficiency_map(&r);
-            assert_eq!(w.len(), 11);
-            assert_eq!(t.len(), 11);
-            assert_eq!(e.len(), 11);
-            assert!((w[10] - r.max_speed_rad_s).abs() < 1e-9);
-            assert!((t[10] - r.max_torque_nm).abs() < 1e-9);
+            let n = MAP_FRACTIONS.len();
+            assert_eq!((w.len(), t.len(), e.len()), (n, n, n));
+            assert!((w[n - 1] - r.max_speed_rad_s).abs() < 1e-9);
+            assert!((t[n - 1] - r.max_torque_nm).abs() < 1e-9);
             for row in &e {
-                assert_eq!(row.len(), 11);
+                assert_eq!(row.len(), n);
                 for &x in row {
                     assert!((0.3..=0.99).contains(&x), "eff {x}");
                 }
@@ -301,8 +311,9 @@ mod tests {
     #[test]
     fn low_speed_worse_than_mid_speed() {
         let (_, _, e) = efficiency_map(&SMALL);
-        // Index 1 = 10 % speed, index 5 = 50 % speed, torque index 5 = 50 %.
-        assert!(e[5][5] > e[1][5], "{} vs {}", e[5][5], e[1][5]);
+        let at = |f: f64| MAP_FRACTIONS.iter().position(|&x| x == f).unwrap();
+        // 50 % speed vs 10 % speed, both at 50 % torque.
+        assert!(e[at(0.5)][at(0.5)] > e[at(0.1)][at(0.5)]);
     }
 
     #[test]
@@ -320,13 +331,13 @@ mod tests {
         // i_q = 30/80 = 0.375; i_d = 0.3·(1 − 75/150) = 0.15;
         // i² = 0.140625 + 0.0225 = 0.163125; i = 0.403887...
         // copper   = 0.03·6000·0.163125                 = 29.3625 W
-        // iron     : k_h = 0.6·90/75 = 0.72, k_e = 0.4·90/5625 = 0.0064
-        //            (0.72·150 + 0.0064·22500)·(75/150) = (108 + 144)·0.5 = 126 W
+        // iron     : k_h = 0.6·48/75 = 0.384, k_e = 0.4·48/5625 = 0.00341333
+        //            (0.384·150 + 0.00341333·22500)·(75/150) = (57.6 + 76.8)·0.5 = 67.2 W
         // mech     = 6000·(0.003·0.477465 + 0.003·0.477465³)
         //          = 8.59437 + 1.95927                  = 10.55364 W
         // inverter = 0.02·6000·0.403887 + 15            = 63.46646 W
-        // total                                          = 229.38260 W
-        let expected = 29.3625 + 126.0 + 10.55364 + 63.46646;
+        // total                                          = 170.58260 W
+        let expected = 29.3625 + 67.2 + 10.55364 + 63.46646;
         let got = loss_power_w(&SMALL, 150.0, 30.0);
         assert!((got - expected).abs() < 1e-3, "{got} vs {expected}");
     }
@@ -346,18 +357,5 @@ mod tests {
         // Standstill row and zero-torque column are low but valid.
         assert!(e[0].iter().all(|&x| (0.3..0.9).contains(&x)));
         assert!(e.iter().all(|row| (0.3..0.9).contains(&row[0])));
-    }
-
-    #[test]
-    #[ignore]
-    fn print_map() {
-        let (w, t, e) = efficiency_map(&SMALL);
-        println!("torque: {:?}", t);
-        for (wi, row) in w.iter().zip(&e) {
-            let cells: Vec<String> = row.iter().map(|x| format!("{:.3}", x)).collect();
-            println!("{:7.2} {}", wi, cells.join(" "));
-        }
-        let (cw, ct) = torque_curve(&SMALL);
-        println!("curve: {:?}\n{:?}", cw, ct);
     }
 }

@@ -79,7 +79,8 @@ const TABLE_POINTS: usize = 11;
 /// Per-cell OCV [V] at a state of discharge in [0, 1].
 fn cell_ocv_v(sod: f64) -> f64 {
     let s = 1.0 - sod;
-    OCV_E0_V + OCV_SLOPE_V * s
+    OCV_E0_V
+        + OCV_SLOPE_V * s
         + OCV_NERNST_V * ((s + OCV_NERNST_EPS) / (1.0 - s + OCV_NERNST_EPS)).ln()
         - OCV_KNEE_V * (-s / OCV_KNEE_TAU).exp()
 }
@@ -111,20 +112,29 @@ fn charge_resistance_ratio(sod: f64) -> f64 {
 /// Panics if `cells_in_series` is 0 or `capacity_ah` is not positive.
 pub fn nmc_pack(cells_in_series: u32, capacity_ah: f64) -> PackTables {
     assert!(cells_in_series > 0, "cells_in_series must be > 0");
-    assert!(capacity_ah > 0.0 && capacity_ah.is_finite(), "capacity_ah must be > 0");
+    assert!(
+        capacity_ah > 0.0 && capacity_ah.is_finite(),
+        "capacity_ah must be > 0"
+    );
     let n_series = cells_in_series as f64;
     let n_parallel = (capacity_ah / POUCH_CELL_NOMINAL_AH).ceil().max(1.0);
     let cell_capacity_ah = capacity_ah / n_parallel;
     let cell_resistance_ohm = SPECIFIC_RESISTANCE_OHM_AH / cell_capacity_ah;
     let pack_base_resistance_ohm = n_series * cell_resistance_ohm / n_parallel;
 
-    let sod: Vec<f64> = (0..TABLE_POINTS).map(|k| k as f64 / (TABLE_POINTS - 1) as f64).collect();
+    let sod: Vec<f64> = (0..TABLE_POINTS)
+        .map(|k| k as f64 / (TABLE_POINTS - 1) as f64)
+        .collect();
     let ocv = sod.iter().map(|&x| n_series * cell_ocv_v(x)).collect();
     let r_dis: Vec<f64> = sod
         .iter()
         .map(|&x| pack_base_resistance_ohm * discharge_resistance_factor(x))
         .collect();
-    let r_ch = sod.iter().zip(&r_dis).map(|(&x, &r)| r * charge_resistance_ratio(x)).collect();
+    let r_ch = sod
+        .iter()
+        .zip(&r_dis)
+        .map(|(&x, &r)| r * charge_resistance_ratio(x))
+        .collect();
 
     PackTables {
         state_of_discharge: sod,
@@ -156,15 +166,25 @@ mod tests {
     #[test]
     fn nominal_voltage_48v_class() {
         let p = nmc_pack(13, 360.0);
-        assert!(p.nominal_voltage_v > 46.0 && p.nominal_voltage_v < 50.0, "{}", p.nominal_voltage_v);
+        assert!(
+            p.nominal_voltage_v > 46.0 && p.nominal_voltage_v < 50.0,
+            "{}",
+            p.nominal_voltage_v
+        );
         // Hand: 13·(3.497 + 0.25 − 0.2·0.04·(1 − e^−25)) = 13·3.739 = 48.607 V.
-        assert!((p.nominal_voltage_v - 48.607).abs() < 1e-6, "{}", p.nominal_voltage_v);
+        assert!(
+            (p.nominal_voltage_v - 48.607).abs() < 1e-6,
+            "{}",
+            p.nominal_voltage_v
+        );
     }
 
     #[test]
     fn closed_form_mean_matches_numeric_integral() {
         let n = 100_000;
-        let sum: f64 = (0..n).map(|k| cell_ocv_v((k as f64 + 0.5) / n as f64)).sum();
+        let sum: f64 = (0..n)
+            .map(|k| cell_ocv_v((k as f64 + 0.5) / n as f64))
+            .sum();
         assert!((sum / n as f64 - cell_mean_ocv_v()).abs() < 1e-6);
     }
 
@@ -181,13 +201,21 @@ mod tests {
     #[test]
     fn resistance_range_and_hand_value() {
         let p = nmc_pack(13, 360.0);
-        for &r in p.resistance_discharge_ohm.iter().chain(&p.resistance_charge_ohm) {
+        for &r in p
+            .resistance_discharge_ohm
+            .iter()
+            .chain(&p.resistance_charge_ohm)
+        {
             assert!(r > 2e-3 && r < 6e-3, "{r}");
         }
         // Hand, SOD 0.5: 13 · 0.1 Ω·Ah / 360 Ah = 3.61111 mΩ;
         // factor 1 + 0.12·e^(−3.3333) + 0.5·0.5⁴ = 1 + 0.0042809 + 0.03125 = 1.0355309
         // ⇒ 3.73942 mΩ.
-        assert!((p.resistance_discharge_ohm[5] - 3.73942e-3).abs() < 1e-8, "{}", p.resistance_discharge_ohm[5]);
+        assert!(
+            (p.resistance_discharge_ohm[5] - 3.73942e-3).abs() < 1e-8,
+            "{}",
+            p.resistance_discharge_ohm[5]
+        );
         // U shape: higher at both ends than in the middle, highest at empty.
         let r = &p.resistance_discharge_ohm;
         assert!(r[0] > r[5] && r[10] > r[5] && r[10] > r[0]);
@@ -209,21 +237,5 @@ mod tests {
         }
         // OCV does not depend on capacity.
         assert_eq!(a.open_circuit_voltage_v, b.open_circuit_voltage_v);
-    }
-
-    #[test]
-    #[ignore]
-    fn print_tables() {
-        let p = nmc_pack(13, 360.0);
-        println!("nominal {:.3} V, capacity {} Ah", p.nominal_voltage_v, p.capacity_ah);
-        for k in 0..11 {
-            println!(
-                "{:.1} {:.3} {:.4} {:.4}",
-                p.state_of_discharge[k],
-                p.open_circuit_voltage_v[k],
-                p.resistance_discharge_ohm[k] * 1e3,
-                p.resistance_charge_ohm[k] * 1e3
-            );
-        }
     }
 }

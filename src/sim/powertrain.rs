@@ -48,11 +48,15 @@ impl AxleDrive {
             let speed = self.ratio * spin;
             let max_torque = motor.torque_curve.eval(speed.abs());
             // Regenerative share of the brake demand, limited to the motor's maximum torque.
-            let regen = (brake_demand / (self.gear_efficiency * self.ratio * max_torque)).clamp(-1.0, 0.0);
+            let regen =
+                (brake_demand / (self.gear_efficiency * self.ratio * max_torque)).clamp(-1.0, 0.0);
             let torque = max_torque * (throttle + regen);
             let power = speed * torque;
             // Guard the efficiency against extrapolation far beyond the map (MODEL §10.2).
-            let eta = motor.efficiency.eval(speed.abs(), torque.abs()).clamp(0.01, 1.0);
+            let eta = motor
+                .efficiency
+                .eval(speed.abs(), torque.abs())
+                .clamp(0.01, 1.0);
             let (electrical, gear) = if power >= 0.0 {
                 (power / eta, self.gear_efficiency * self.ratio * torque)
             } else {

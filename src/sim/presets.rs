@@ -32,7 +32,11 @@ pub fn robot(name: &str) -> Option<Robot> {
     };
     // MODEL §10.1: one 160 N·m / 12 kW motor for a single driven axle, two 80 N·m / 6 kW
     // motors for AWD; 3000 rpm maximum speed.
-    let (max_torque_nm, max_power_kw) = if drive == Drive::Awd { (80.0, 6.0) } else { (160.0, 12.0) };
+    let (max_torque_nm, max_power_kw) = if drive == Drive::Awd {
+        (80.0, 6.0)
+    } else {
+        (160.0, 12.0)
+    };
     Some(Robot {
         drive,
         mass_kg,
@@ -47,7 +51,10 @@ pub fn robot(name: &str) -> Option<Robot> {
         front_brake_fraction,
         brake_force_per_weight: 1.0,
         axle_damping_n_s_per_m: 5000.0,
-        hitch: Hitch { behind_rear_axle_m: 0.4, below_cog_m: 0.3 },
+        hitch: Hitch {
+            behind_rear_axle_m: 0.4,
+            below_cog_m: 0.3,
+        },
         motor: Motor {
             max_torque_nm,
             max_power_kw,
@@ -55,15 +62,30 @@ pub fn robot(name: &str) -> Option<Robot> {
             torque_curve: None,
             efficiency_map: None,
         },
-        final_drive: FinalDrive { ratio: 17.9542, efficiency: 0.98 },
-        battery: Battery { capacity_ah: 360.0, cells_in_series: 13, initial_soc: 0.8, table: None },
+        final_drive: FinalDrive {
+            ratio: 17.9542,
+            efficiency: 0.98,
+        },
+        battery: Battery {
+            capacity_ah: 360.0,
+            cells_in_series: 13,
+            initial_soc: 0.8,
+            table: None,
+        },
         auxiliary_power_w: 200.0,
     })
 }
 
 /// The study's soils (MODEL §1.4, the paper's Tables 4 and 5), selected by name (§12 D1).
 pub fn soil(name: &str) -> Option<Soil> {
-    let (cohesion_pa, cohesive_modulus, frictional_modulus, friction_angle_deg, shear_modulus_m, unit_weight_n_m3) = match name {
+    let (
+        cohesion_pa,
+        cohesive_modulus,
+        frictional_modulus,
+        friction_angle_deg,
+        shear_modulus_m,
+        unit_weight_n_m3,
+    ) = match name {
         "sandy-loam" => (3300.0, 24.45, 96.34, 33.7, 0.0076, 15196.0),
         "clayey-loam" => (6100.0, 4.43, 87.60, 26.6, 0.0037, 16324.0),
         _ => return None,
@@ -86,7 +108,11 @@ pub fn soil(name: &str) -> Option<Soil> {
             skid_blend_width: 0.1,
             skid_blend_exponent: 3.0,
         },
-        multipass: Multipass { k1: 0.1178, k2: 0.1672, k3: 0.0348 },
+        multipass: Multipass {
+            k1: 0.1178,
+            k2: 0.1672,
+            k3: 0.0348,
+        },
     })
 }
 
@@ -125,7 +151,16 @@ pub fn implement(name: &str) -> Option<Implement> {
         wheel_inertia_kg_m2: 1.0,
         wheel_behind_hitch_m: 1.5,
         wheel_damping_n_s_per_m: 5000.0,
-        tine_rows: vec![TineRow { tines: 5, behind_hitch_m: 1.2 }, TineRow { tines: 5, behind_hitch_m: 2.0 }],
+        tine_rows: vec![
+            TineRow {
+                tines: 5,
+                behind_hitch_m: 1.2,
+            },
+            TineRow {
+                tines: 5,
+                behind_hitch_m: 2.0,
+            },
+        ],
         rut_tines_per_row: 1,
         tine_length_m: 0.25,
         tine_width_m: 0.02,

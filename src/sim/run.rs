@@ -2,15 +2,19 @@
 //! metrics of MODEL §11.
 
 use super::control::CycleReference;
-use super::energy::{kwh_per_ha, EnergyWindow};
-use super::engine::{self, ix, Discrete, State, StepError};
+use super::energy::{EnergyWindow, kwh_per_ha};
+use super::engine::{self, Discrete, State, StepError, ix};
 use super::model::Model;
 use super::outcome::{ConstantSpeed, FailureReason, Outcome, Series};
 use super::scenario::{Scenario, ScenarioError};
 use super::terrain::Terrain;
 
 /// Version of the model's numbers: bump when a change alters results.
-pub const MODEL_VERSION: &str = concat!("tilth ", env!("CARGO_PKG_VERSION"), " (eAgriBot V4 reference model)");
+pub const MODEL_VERSION: &str = concat!(
+    "tilth ",
+    env!("CARGO_PKG_VERSION"),
+    " (eAgriBot V4 reference model)"
+);
 
 /// How often the observer hears from a run, in steps.
 const PROGRESS_EVERY: u64 = 1000;
@@ -76,8 +80,12 @@ impl Averages {
     fn add(&mut self, m: &Model, y: &State, d: &Discrete) {
         let s = &mut self.sum;
         let cmd = &d.held.commands;
-        let front = m.front_drive.state(y[ix::SPIN_FRONT], cmd.throttle_front, cmd.brake_front);
-        let rear = m.rear_drive.state(y[ix::SPIN_REAR], cmd.throttle_rear, cmd.brake_rear);
+        let front = m
+            .front_drive
+            .state(y[ix::SPIN_FRONT], cmd.throttle_front, cmd.brake_front);
+        let rear = m
+            .rear_drive
+            .state(y[ix::SPIN_REAR], cmd.throttle_rear, cmd.brake_rear);
         let last = m.row_count - 1;
         let tine_x: f64 = d.tine_fx[..m.row_count].iter().sum();
         let tine_z: f64 = d.tine_fz[..m.row_count].iter().sum();
@@ -102,7 +110,9 @@ impl Averages {
             self.traction_limited += 1.0;
         }
         let full = |driven: bool, throttle: f64| driven && throttle >= 0.999;
-        if full(m.drive.drives_front(), cmd.throttle_front) || full(m.drive.drives_rear(), cmd.throttle_rear) {
+        if full(m.drive.drives_front(), cmd.throttle_front)
+            || full(m.drive.drives_rear(), cmd.throttle_rear)
+        {
             self.saturated += 1.0;
         }
     }
@@ -163,11 +173,18 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
         m.virgin,
         m.multipass,
         m.initial_exit_index(m.front_wheel.x),
-        m.initial_exit_index(if m.second_pass_rear { m.rear_wheel.x } else { m.front_wheel.x }),
+        m.initial_exit_index(if m.second_pass_rear {
+            m.rear_wheel.x
+        } else {
+            m.front_wheel.x
+        }),
     );
     let mut cycle = CycleReference::default();
     let mut series = m.series_every.map(|every| {
-        let mut s = Series { interval_s: every as f64 * h, ..Default::default() };
+        let mut s = Series {
+            interval_s: every as f64 * h,
+            ..Default::default()
+        };
         s.reserve((m.nominal_time_s / h) as usize / every as usize + 2);
         s
     });
@@ -196,15 +213,15 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
         };
 
         // The main cycle: its start index is known once the pre-cycle has ended.
-        if main_index.is_none() {
-            if let Some(t_mc) = cycle.main_start(&m.cycle) {
-                main_index = Some(((t_mc / h).round() as u64).saturating_sub(1).max(k));
-            }
+        if main_index.is_none()
+            && let Some(t_mc) = cycle.main_start(&m.cycle)
+        {
+            main_index = Some(((t_mc / h).round() as u64).saturating_sub(1).max(k));
         }
-        if let (Some(i_mc), None) = (main_index, &baseline) {
-            if k + 1 >= i_mc {
-                baseline = Some((y, engine::mechanical_energy(m, &y)));
-            }
+        if let (Some(i_mc), None) = (main_index, &baseline)
+            && k + 1 >= i_mc
+        {
+            baseline = Some((y, engine::mechanical_energy(m, &y)));
         }
         if let Some(i_mc) = main_index {
             if k >= i_mc {
@@ -226,10 +243,10 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
                 }
             }
         }
-        if let Some(s) = series.as_mut() {
-            if k % m.series_every.unwrap_or(1) == 0 {
-                s.push(&engine::sample(m, t, &y, &d));
-            }
+        if let Some(s) = series.as_mut()
+            && k.is_multiple_of(m.series_every.unwrap_or(1))
+        {
+            s.push(&engine::sample(m, t, &y, &d));
         }
 
         // Stop conditions (MODEL §2.7).
@@ -245,7 +262,12 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
         } else if t - progress_t > m.stall_timeout_s {
             break End::Stalled;
         }
-        if k % PROGRESS_EVERY == 0 && observer.progress(super::run::Progress { simulated_s: t, expected_s: m.nominal_time_s }) == Flow::Cancel {
+        if k.is_multiple_of(PROGRESS_EVERY)
+            && observer.progress(super::run::Progress {
+                simulated_s: t,
+                expected_s: m.nominal_time_s,
+            }) == Flow::Cancel
+        {
             return Err(SimError::Cancelled);
         }
 
@@ -304,13 +326,31 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
         End::Completed => {
             let peak = outcome.peak_speed_kmh.unwrap_or(0.0);
             let n = averages.n.max(1.0);
-            let detail = |what: &str| Some(format!("reached at most {peak:.2} km/h of the {target:.2} km/h target: {what}"));
-            if averages.traction_limited >= averages.saturated && averages.traction_limited > 0.05 * n {
-                (Some(FailureReason::TractionLimited), detail("traction control was cutting the drive torque"))
+            let detail = |what: &str| {
+                Some(format!(
+                    "reached at most {peak:.2} km/h of the {target:.2} km/h target: {what}"
+                ))
+            };
+            if averages.traction_limited >= averages.saturated
+                && averages.traction_limited > 0.05 * n
+            {
+                (
+                    Some(FailureReason::TractionLimited),
+                    detail("traction control was cutting the drive torque"),
+                )
             } else if averages.saturated > 0.05 * n {
-                (Some(FailureReason::TorqueLimited), detail("the motors were at their torque or power limit"))
+                (
+                    Some(FailureReason::TorqueLimited),
+                    detail("the motors were at their torque or power limit"),
+                )
             } else {
-                (Some(FailureReason::GainTooLow), detail(&format!("the P gain of {} leaves too large a speed error", m.p_gain)))
+                (
+                    Some(FailureReason::GainTooLow),
+                    detail(&format!(
+                        "the P gain of {} leaves too large a speed error",
+                        m.p_gain
+                    )),
+                )
             }
         }
         End::TimeLimit | End::Stalled => {
@@ -318,13 +358,33 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
             // Creeping at a few per cent of the target (a wheel spinning in its own hole) counts as
             // not moving, as the study reports it.
             if moved < 1.0 || peak_speed.unwrap_or(0.0) < DID_NOT_MOVE_FRACTION * v_max {
-                let why = if matches!(end, End::Stalled) { format!("stalled for {} s", m.stall_timeout_s) } else { "ran out of time".to_owned() };
-                (Some(FailureReason::DidNotMove), Some(format!("the robot did not get going ({why}; {:.2} m of the main cycle, at most {:.2} km/h)", moved.max(0.0), 3.6 * peak_speed.unwrap_or(0.0))))
+                let why = if matches!(end, End::Stalled) {
+                    format!("stalled for {} s", m.stall_timeout_s)
+                } else {
+                    "ran out of time".to_owned()
+                };
+                (
+                    Some(FailureReason::DidNotMove),
+                    Some(format!(
+                        "the robot did not get going ({why}; {:.2} m of the main cycle, at most {:.2} km/h)",
+                        moved.max(0.0),
+                        3.6 * peak_speed.unwrap_or(0.0)
+                    )),
+                )
             } else {
-                (Some(FailureReason::TimeLimit), Some(format!("covered {moved:.1} of {} m before the time limit of {:.0} s", m.cycle.distance_m, m.time_limit_s)))
+                (
+                    Some(FailureReason::TimeLimit),
+                    Some(format!(
+                        "covered {moved:.1} of {} m before the time limit of {:.0} s",
+                        m.cycle.distance_m, m.time_limit_s
+                    )),
+                )
             }
         }
-        End::NonFinite => (Some(FailureReason::NonFiniteState), Some(format!("the state became non-finite at t = {t_last:.3} s"))),
+        End::NonFinite => (
+            Some(FailureReason::NonFiniteState),
+            Some(format!("the state became non-finite at t = {t_last:.3} s")),
+        ),
         End::OffGrid(e) => (Some(FailureReason::LeftGroundGrid), Some(e)),
     };
     outcome.success = reason.is_none();

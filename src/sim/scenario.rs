@@ -387,7 +387,10 @@ pub struct FieldError {
 
 impl FieldError {
     pub fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        FieldError { field: field.into(), reason: reason.into() }
+        FieldError {
+            field: field.into(),
+            reason: reason.into(),
+        }
     }
 }
 
@@ -439,13 +442,19 @@ impl Checker {
     }
     fn breakpoints(&mut self, field: &str, v: &[f64]) {
         if v.len() < 2 {
-            self.fail(field, format!("needs at least 2 breakpoints, got {}", v.len()));
+            self.fail(
+                field,
+                format!("needs at least 2 breakpoints, got {}", v.len()),
+            );
         } else if v.iter().any(|x| !x.is_finite()) {
             self.fail(field, "must contain finite numbers only".into());
         } else if v.windows(2).any(|w| w[1] <= w[0]) {
             self.fail(field, "breakpoints must be strictly increasing".into());
         } else if v[0] < 0.0 {
-            self.fail(field, format!("breakpoints must not be negative, got {}", v[0]));
+            self.fail(
+                field,
+                format!("breakpoints must not be negative, got {}", v[0]),
+            );
         }
     }
     fn same_len(&mut self, field: &str, v: &[f64], n: usize, other: &str) {
@@ -467,36 +476,76 @@ impl Scenario {
         self.cycle.check(&mut c);
         self.controller.check(&mut c);
         self.numerics.check(&mut c);
-        if c.errors.is_empty() { Ok(()) } else { Err(ScenarioError { errors: c.errors }) }
+        if c.errors.is_empty() {
+            Ok(())
+        } else {
+            Err(ScenarioError { errors: c.errors })
+        }
     }
 }
 
 impl Robot {
     fn check(&self, c: &mut Checker) {
         c.positive("robot.mass_kg", self.mass_kg);
-        c.within("robot.front_weight_fraction", self.front_weight_fraction, 0.0, 1.0);
+        c.within(
+            "robot.front_weight_fraction",
+            self.front_weight_fraction,
+            0.0,
+            1.0,
+        );
         c.positive("robot.wheelbase_m", self.wheelbase_m);
         c.positive("robot.cog_height_m", self.cog_height_m);
         c.positive("robot.pitch_inertia_kg_m2", self.pitch_inertia_kg_m2);
         c.positive("robot.wheel_radius_m", self.wheel_radius_m);
         c.positive("robot.wheel_width_m", self.wheel_width_m);
-        c.positive("robot.front_axle_inertia_kg_m2", self.front_axle_inertia_kg_m2);
-        c.positive("robot.rear_axle_inertia_kg_m2", self.rear_axle_inertia_kg_m2);
-        c.within("robot.front_brake_fraction", self.front_brake_fraction, 0.0, 1.0);
+        c.positive(
+            "robot.front_axle_inertia_kg_m2",
+            self.front_axle_inertia_kg_m2,
+        );
+        c.positive(
+            "robot.rear_axle_inertia_kg_m2",
+            self.rear_axle_inertia_kg_m2,
+        );
+        c.within(
+            "robot.front_brake_fraction",
+            self.front_brake_fraction,
+            0.0,
+            1.0,
+        );
         c.non_negative("robot.brake_force_per_weight", self.brake_force_per_weight);
         c.non_negative("robot.axle_damping_n_s_per_m", self.axle_damping_n_s_per_m);
-        c.non_negative("robot.hitch.behind_rear_axle_m", self.hitch.behind_rear_axle_m);
+        c.non_negative(
+            "robot.hitch.behind_rear_axle_m",
+            self.hitch.behind_rear_axle_m,
+        );
         c.finite("robot.hitch.below_cog_m", self.hitch.below_cog_m);
         if self.cog_height_m.is_finite() && self.hitch.below_cog_m >= self.cog_height_m {
-            c.fail("robot.hitch.below_cog_m", format!("puts the hitch at or below the ground (CoG height {} m)", self.cog_height_m));
+            c.fail(
+                "robot.hitch.below_cog_m",
+                format!(
+                    "puts the hitch at or below the ground (CoG height {} m)",
+                    self.cog_height_m
+                ),
+            );
         }
-        if self.wheel_radius_m.is_finite() && self.cog_height_m.is_finite() && self.wheel_radius_m >= self.cog_height_m + 1.0 {
-            c.fail("robot.wheel_radius_m", "is implausibly large against robot.cog_height_m".into());
+        if self.wheel_radius_m.is_finite()
+            && self.cog_height_m.is_finite()
+            && self.wheel_radius_m >= self.cog_height_m + 1.0
+        {
+            c.fail(
+                "robot.wheel_radius_m",
+                "is implausibly large against robot.cog_height_m".into(),
+            );
         }
         self.motor.check(c);
         c.positive("robot.final_drive.ratio", self.final_drive.ratio);
-        if c.finite("robot.final_drive.efficiency", self.final_drive.efficiency) && !(self.final_drive.efficiency > 0.0 && self.final_drive.efficiency <= 1.0) {
-            c.fail("robot.final_drive.efficiency", format!("must be in (0, 1], got {}", self.final_drive.efficiency));
+        if c.finite("robot.final_drive.efficiency", self.final_drive.efficiency)
+            && !(self.final_drive.efficiency > 0.0 && self.final_drive.efficiency <= 1.0)
+        {
+            c.fail(
+                "robot.final_drive.efficiency",
+                format!("must be in (0, 1], got {}", self.final_drive.efficiency),
+            );
         }
         self.battery.check(c);
         c.non_negative("robot.auxiliary_power_w", self.auxiliary_power_w);
@@ -508,26 +557,54 @@ impl Motor {
         c.positive("robot.motor.max_torque_nm", self.max_torque_nm);
         c.positive("robot.motor.max_power_kw", self.max_power_kw);
         c.positive("robot.motor.max_speed_rad_s", self.max_speed_rad_s);
-        if self.max_torque_nm > 0.0 && self.max_speed_rad_s > 0.0 && self.max_power_kw * 1000.0 / self.max_torque_nm > self.max_speed_rad_s {
-            c.fail("robot.motor.max_power_kw", "base speed (power/torque) exceeds robot.motor.max_speed_rad_s".into());
+        if self.max_torque_nm > 0.0
+            && self.max_speed_rad_s > 0.0
+            && self.max_power_kw * 1000.0 / self.max_torque_nm > self.max_speed_rad_s
+        {
+            c.fail(
+                "robot.motor.max_power_kw",
+                "base speed (power/torque) exceeds robot.motor.max_speed_rad_s".into(),
+            );
         }
         if let Some(t) = &self.torque_curve {
             c.breakpoints("robot.motor.torque_curve.speed_rad_s", &t.speed_rad_s);
-            c.same_len("robot.motor.torque_curve.max_torque_nm", &t.max_torque_nm, t.speed_rad_s.len(), "speed_rad_s");
+            c.same_len(
+                "robot.motor.torque_curve.max_torque_nm",
+                &t.max_torque_nm,
+                t.speed_rad_s.len(),
+                "speed_rad_s",
+            );
             if t.max_torque_nm.iter().any(|&x| x < 0.0) {
-                c.fail("robot.motor.torque_curve.max_torque_nm", "must not be negative".into());
+                c.fail(
+                    "robot.motor.torque_curve.max_torque_nm",
+                    "must not be negative".into(),
+                );
             }
         }
         if let Some(m) = &self.efficiency_map {
             c.breakpoints("robot.motor.efficiency_map.speed_rad_s", &m.speed_rad_s);
             c.breakpoints("robot.motor.efficiency_map.torque_nm", &m.torque_nm);
             if m.efficiency.len() != m.speed_rad_s.len() {
-                c.fail("robot.motor.efficiency_map.efficiency", format!("has {} rows but speed_rad_s has {}", m.efficiency.len(), m.speed_rad_s.len()));
+                c.fail(
+                    "robot.motor.efficiency_map.efficiency",
+                    format!(
+                        "has {} rows but speed_rad_s has {}",
+                        m.efficiency.len(),
+                        m.speed_rad_s.len()
+                    ),
+                );
             }
             for (i, row) in m.efficiency.iter().enumerate() {
                 let field = format!("robot.motor.efficiency_map.efficiency[{i}]");
                 if row.len() != m.torque_nm.len() {
-                    c.fail(&field, format!("has {} values but torque_nm has {}", row.len(), m.torque_nm.len()));
+                    c.fail(
+                        &field,
+                        format!(
+                            "has {} values but torque_nm has {}",
+                            row.len(),
+                            m.torque_nm.len()
+                        ),
+                    );
                 } else if row.iter().any(|&e| !(e.is_finite() && e > 0.0 && e <= 1.0)) {
                     c.fail(&field, "efficiencies must be in (0, 1]".into());
                 }
@@ -547,23 +624,56 @@ impl Battery {
             let sod = &t.state_of_discharge;
             c.breakpoints("robot.battery.table.state_of_discharge", sod);
             if sod.first().is_some_and(|&x| x > 0.0) || sod.last().is_some_and(|&x| x < 1.0) {
-                c.fail("robot.battery.table.state_of_discharge", "must cover 0 to 1".into());
+                c.fail(
+                    "robot.battery.table.state_of_discharge",
+                    "must cover 0 to 1".into(),
+                );
             }
-            c.same_len("robot.battery.table.open_circuit_voltage_v", &t.open_circuit_voltage_v, sod.len(), "state_of_discharge");
-            c.same_len("robot.battery.table.resistance_discharge_ohm", &t.resistance_discharge_ohm, sod.len(), "state_of_discharge");
-            c.same_len("robot.battery.table.resistance_charge_ohm", &t.resistance_charge_ohm, sod.len(), "state_of_discharge");
+            c.same_len(
+                "robot.battery.table.open_circuit_voltage_v",
+                &t.open_circuit_voltage_v,
+                sod.len(),
+                "state_of_discharge",
+            );
+            c.same_len(
+                "robot.battery.table.resistance_discharge_ohm",
+                &t.resistance_discharge_ohm,
+                sod.len(),
+                "state_of_discharge",
+            );
+            c.same_len(
+                "robot.battery.table.resistance_charge_ohm",
+                &t.resistance_charge_ohm,
+                sod.len(),
+                "state_of_discharge",
+            );
             if t.open_circuit_voltage_v.iter().any(|&v| v <= 0.0) {
-                c.fail("robot.battery.table.open_circuit_voltage_v", "must be positive".into());
+                c.fail(
+                    "robot.battery.table.open_circuit_voltage_v",
+                    "must be positive".into(),
+                );
             }
-            for (name, r) in [("resistance_discharge_ohm", &t.resistance_discharge_ohm), ("resistance_charge_ohm", &t.resistance_charge_ohm)] {
+            for (name, r) in [
+                ("resistance_discharge_ohm", &t.resistance_discharge_ohm),
+                ("resistance_charge_ohm", &t.resistance_charge_ohm),
+            ] {
                 if r.iter().any(|&v| v <= 0.0) {
-                    c.fail(&format!("robot.battery.table.{name}"), "must be positive".into());
+                    c.fail(
+                        &format!("robot.battery.table.{name}"),
+                        "must be positive".into(),
+                    );
                 }
             }
-            if let Some(cap) = t.capacity_ah {
-                if cap != self.capacity_ah {
-                    c.fail("robot.battery.table.capacity_ah", format!("is {cap} but robot.battery.capacity_ah is {}", self.capacity_ah));
-                }
+            if let Some(cap) = t.capacity_ah
+                && cap != self.capacity_ah
+            {
+                c.fail(
+                    "robot.battery.table.capacity_ah",
+                    format!(
+                        "is {cap} but robot.battery.capacity_ah is {}",
+                        self.capacity_ah
+                    ),
+                );
             }
             if let Some(v) = t.nominal_voltage_v {
                 c.positive("robot.battery.table.nominal_voltage_v", v);
@@ -577,14 +687,28 @@ impl Soil {
         c.non_negative("soil.cohesion_pa", self.cohesion_pa);
         c.non_negative("soil.cohesive_modulus", self.cohesive_modulus);
         c.non_negative("soil.frictional_modulus", self.frictional_modulus);
-        if c.finite("soil.friction_angle_deg", self.friction_angle_deg) && !(self.friction_angle_deg > 0.0 && self.friction_angle_deg < 89.0) {
-            c.fail("soil.friction_angle_deg", format!("must be between 0 and 89 degrees, got {}", self.friction_angle_deg));
+        if c.finite("soil.friction_angle_deg", self.friction_angle_deg)
+            && !(self.friction_angle_deg > 0.0 && self.friction_angle_deg < 89.0)
+        {
+            c.fail(
+                "soil.friction_angle_deg",
+                format!(
+                    "must be between 0 and 89 degrees, got {}",
+                    self.friction_angle_deg
+                ),
+            );
         }
         c.positive("soil.shear_modulus_m", self.shear_modulus_m);
         c.positive("soil.unit_weight_n_m3", self.unit_weight_n_m3);
         c.non_negative("soil.tine_friction", self.tine_friction);
-        if self.cohesion_pa * self.cohesive_modulus + self.unit_weight_n_m3 * self.frictional_modulus <= 0.0 {
-            c.fail("soil.frictional_modulus", "soil has no bearing stiffness (both moduli are zero)".into());
+        if self.cohesion_pa * self.cohesive_modulus
+            + self.unit_weight_n_m3 * self.frictional_modulus
+            <= 0.0
+        {
+            c.fail(
+                "soil.frictional_modulus",
+                "soil has no bearing stiffness (both moduli are zero)".into(),
+            );
         }
         let k = &self.contact;
         c.non_negative("soil.contact.c0", k.c0);
@@ -592,7 +716,12 @@ impl Soil {
         c.positive("soil.contact.n0", k.n0);
         c.non_negative("soil.contact.n1", k.n1);
         c.within("soil.contact.exit_angle_deg", k.exit_angle_deg, -30.0, 0.0);
-        c.within("soil.contact.theta_m_max_factor", k.theta_m_max_factor, 0.0, 0.99);
+        c.within(
+            "soil.contact.theta_m_max_factor",
+            k.theta_m_max_factor,
+            0.0,
+            0.99,
+        );
         c.positive("soil.contact.skid_blend_width", k.skid_blend_width);
         c.positive("soil.contact.skid_blend_exponent", k.skid_blend_exponent);
         c.positive("soil.multipass.k1", self.multipass.k1);
@@ -612,26 +741,52 @@ impl Implement {
         c.positive("implement.wheel_width_m", self.wheel_width_m);
         c.positive("implement.wheel_inertia_kg_m2", self.wheel_inertia_kg_m2);
         c.positive("implement.wheel_behind_hitch_m", self.wheel_behind_hitch_m);
-        c.non_negative("implement.wheel_damping_n_s_per_m", self.wheel_damping_n_s_per_m);
+        c.non_negative(
+            "implement.wheel_damping_n_s_per_m",
+            self.wheel_damping_n_s_per_m,
+        );
         if self.tine_rows.is_empty() || self.tine_rows.len() > 8 {
-            c.fail("implement.tine_rows", format!("must have 1 to 8 rows, got {}", self.tine_rows.len()));
+            c.fail(
+                "implement.tine_rows",
+                format!("must have 1 to 8 rows, got {}", self.tine_rows.len()),
+            );
         }
         for (i, row) in self.tine_rows.iter().enumerate() {
             if row.tines == 0 {
-                c.fail(&format!("implement.tine_rows[{i}].tines"), "must be at least 1".into());
+                c.fail(
+                    &format!("implement.tine_rows[{i}].tines"),
+                    "must be at least 1".into(),
+                );
             } else if self.rut_tines_per_row > row.tines {
-                c.fail("implement.rut_tines_per_row", format!("exceeds the {} tines of row {i}", row.tines));
+                c.fail(
+                    "implement.rut_tines_per_row",
+                    format!("exceeds the {} tines of row {i}", row.tines),
+                );
             }
-            c.positive(&format!("implement.tine_rows[{i}].behind_hitch_m"), row.behind_hitch_m);
+            c.positive(
+                &format!("implement.tine_rows[{i}].behind_hitch_m"),
+                row.behind_hitch_m,
+            );
         }
         c.positive("implement.tine_length_m", self.tine_length_m);
         c.positive("implement.tine_width_m", self.tine_width_m);
-        if c.finite("implement.tine_angle_deg", self.tine_angle_deg) && !(self.tine_angle_deg > 0.0 && self.tine_angle_deg < 40.0) {
+        if c.finite("implement.tine_angle_deg", self.tine_angle_deg)
+            && !(self.tine_angle_deg > 0.0 && self.tine_angle_deg < 40.0)
+        {
             // The reference angle is arcsin(tan δ₀), defined only below 45°; keep a margin for pitch.
-            c.fail("implement.tine_angle_deg", format!("must be between 0 and 40 degrees, got {}", self.tine_angle_deg));
+            c.fail(
+                "implement.tine_angle_deg",
+                format!(
+                    "must be between 0 and 40 degrees, got {}",
+                    self.tine_angle_deg
+                ),
+            );
         }
         c.within("implement.set_depth_m", self.set_depth_m, -0.2, 0.5);
-        c.non_negative("implement.tine_vertical_damping_n_s_per_m", self.tine_vertical_damping_n_s_per_m);
+        c.non_negative(
+            "implement.tine_vertical_damping_n_s_per_m",
+            self.tine_vertical_damping_n_s_per_m,
+        );
     }
 }
 
@@ -642,25 +797,59 @@ impl Cycle {
         c.positive("cycle.acceleration_m_s2", self.acceleration_m_s2);
         c.positive("cycle.deceleration_m_s2", self.deceleration_m_s2);
         c.within("cycle.settle_time_s", self.settle_time_s, 0.0, 600.0);
-        c.within("cycle.pre_cycle.speed_kmh", self.pre_cycle.speed_kmh, 0.1, 25.0);
-        c.positive("cycle.pre_cycle.acceleration_m_s2", self.pre_cycle.acceleration_m_s2);
-        c.positive("cycle.pre_cycle.deceleration_m_s2", self.pre_cycle.deceleration_m_s2);
+        c.within(
+            "cycle.pre_cycle.speed_kmh",
+            self.pre_cycle.speed_kmh,
+            0.1,
+            25.0,
+        );
+        c.positive(
+            "cycle.pre_cycle.acceleration_m_s2",
+            self.pre_cycle.acceleration_m_s2,
+        );
+        c.positive(
+            "cycle.pre_cycle.deceleration_m_s2",
+            self.pre_cycle.deceleration_m_s2,
+        );
         let v = self.pre_cycle.speed_kmh / 3.6;
-        let min_distance = 0.5 * v * v / self.pre_cycle.acceleration_m_s2 + 0.5 * v * v / self.pre_cycle.deceleration_m_s2;
-        if c.finite("cycle.pre_cycle.distance_m", self.pre_cycle.distance_m) && !(self.pre_cycle.distance_m >= min_distance && self.pre_cycle.distance_m <= 100.0) {
+        let min_distance = 0.5 * v * v / self.pre_cycle.acceleration_m_s2
+            + 0.5 * v * v / self.pre_cycle.deceleration_m_s2;
+        if c.finite("cycle.pre_cycle.distance_m", self.pre_cycle.distance_m)
+            && !(self.pre_cycle.distance_m >= min_distance && self.pre_cycle.distance_m <= 100.0)
+        {
             c.fail("cycle.pre_cycle.distance_m", format!("must be between {min_distance:.3} m (to reach the pre-cycle speed and stop) and 100 m, got {}", self.pre_cycle.distance_m));
         }
-        c.within("cycle.main_cycle_delay_s", self.main_cycle_delay_s, 0.0, 600.0);
+        c.within(
+            "cycle.main_cycle_delay_s",
+            self.main_cycle_delay_s,
+            0.0,
+            600.0,
+        );
         c.within("cycle.end_delay_s", self.end_delay_s, 0.0, 600.0);
-        c.within("cycle.time_limit_factor", self.time_limit_factor, 1.0, 100.0);
+        c.within(
+            "cycle.time_limit_factor",
+            self.time_limit_factor,
+            1.0,
+            100.0,
+        );
     }
 }
 
 impl Controller {
     fn check(&self, c: &mut Checker) {
         c.within("controller.p_gain", self.p_gain, 1e-3, 1000.0);
-        c.within("controller.slip_limit_front", self.slip_limit_front, 1e-3, 5.0);
-        c.within("controller.slip_limit_rear", self.slip_limit_rear, 1e-3, 5.0);
+        c.within(
+            "controller.slip_limit_front",
+            self.slip_limit_front,
+            1e-3,
+            5.0,
+        );
+        c.within(
+            "controller.slip_limit_rear",
+            self.slip_limit_rear,
+            1e-3,
+            5.0,
+        );
         c.within("controller.skid_limit", self.skid_limit, -1.0, -1e-3);
         c.within("controller.awd_rear_bias", self.awd_rear_bias, 1.0, 2.0);
     }
@@ -673,13 +862,30 @@ impl Numerics {
             // within() already names the range; repeat the plain reason for the common mistake.
             c.fail("numerics.time_step_s", "must not be zero".into());
         }
-        c.within("numerics.trapezoid_points_per_degree", self.trapezoid_points_per_degree, 0.25, 50.0);
+        c.within(
+            "numerics.trapezoid_points_per_degree",
+            self.trapezoid_points_per_degree,
+            0.25,
+            50.0,
+        );
         c.within("numerics.stall_timeout_s", self.stall_timeout_s, 1.0, 1e5);
-        c.within("numerics.ground_resolution_m", self.ground_resolution_m, 1e-3, 0.1);
-        if let Some(dt) = self.series_interval_s {
-            if c.finite("numerics.series_interval_s", dt) && !(dt >= self.time_step_s && dt <= 60.0) {
-                c.fail("numerics.series_interval_s", format!("must be between the time step ({} s) and 60 s, got {dt}", self.time_step_s));
-            }
+        c.within(
+            "numerics.ground_resolution_m",
+            self.ground_resolution_m,
+            1e-3,
+            0.1,
+        );
+        if let Some(dt) = self.series_interval_s
+            && c.finite("numerics.series_interval_s", dt)
+            && !(dt >= self.time_step_s && dt <= 60.0)
+        {
+            c.fail(
+                "numerics.series_interval_s",
+                format!(
+                    "must be between the time step ({} s) and 60 s, got {dt}",
+                    self.time_step_s
+                ),
+            );
         }
     }
 }

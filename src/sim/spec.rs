@@ -9,7 +9,15 @@ use serde_json::{Map, Value};
 use super::presets;
 use super::scenario::{FieldError, Scenario, ScenarioError};
 
-const PARTS: [&str; 7] = ["robot", "soil", "implement", "cycle", "controller", "numerics", "options"];
+const PARTS: [&str; 7] = [
+    "robot",
+    "soil",
+    "implement",
+    "cycle",
+    "controller",
+    "numerics",
+    "options",
+];
 
 /// Parses and resolves a JSON scenario text.
 pub fn resolve_str(text: &str) -> Result<Scenario, ScenarioError> {
@@ -26,9 +34,18 @@ pub fn resolve(spec: &Value) -> Result<Scenario, ScenarioError> {
     // A whole-scenario preset is the base the user's parts are merged over.
     let mut spec = Map::new();
     if let Some(name) = user.get("preset") {
-        let name = name.as_str().ok_or_else(|| FieldError::new("preset", "must be a string"))?;
+        let name = name
+            .as_str()
+            .ok_or_else(|| FieldError::new("preset", "must be a string"))?;
         let Some(Value::Object(base)) = presets::scenario(name) else {
-            return Err(FieldError::new("preset", format!("unknown scenario preset \"{name}\"; known: {}", presets::SCENARIOS.join(", "))).into());
+            return Err(FieldError::new(
+                "preset",
+                format!(
+                    "unknown scenario preset \"{name}\"; known: {}",
+                    presets::SCENARIOS.join(", ")
+                ),
+            )
+            .into());
         };
         spec = base;
     }
@@ -38,7 +55,13 @@ pub fn resolve(spec: &Value) -> Result<Scenario, ScenarioError> {
             continue;
         }
         if !PARTS.contains(&key.as_str()) {
-            errors.push(FieldError::new(key.clone(), format!("unknown field; expected one of preset, {}", PARTS.join(", "))));
+            errors.push(FieldError::new(
+                key.clone(),
+                format!(
+                    "unknown field; expected one of preset, {}",
+                    PARTS.join(", ")
+                ),
+            ));
             continue;
         }
         match (spec.get_mut(key), value) {
@@ -54,8 +77,20 @@ pub fn resolve(spec: &Value) -> Result<Scenario, ScenarioError> {
 
     let robot = part(&spec, "robot", None, presets::robot, &presets::ROBOTS);
     let soil = part(&spec, "soil", None, presets::soil, &presets::SOILS);
-    let implement = part(&spec, "implement", Some("paper-harrow"), presets::implement, &presets::IMPLEMENTS);
-    let cycle = part(&spec, "cycle", Some("paper"), presets::cycle, &presets::CYCLES);
+    let implement = part(
+        &spec,
+        "implement",
+        Some("paper-harrow"),
+        presets::implement,
+        &presets::IMPLEMENTS,
+    );
+    let cycle = part(
+        &spec,
+        "cycle",
+        Some("paper"),
+        presets::cycle,
+        &presets::CYCLES,
+    );
     let limits = match (&robot, &soil) {
         (Ok((_, Some(r))), Ok((_, Some(s)))) => presets::slip_limits(r, s),
         _ => None,
@@ -72,15 +107,34 @@ pub fn resolve(spec: &Value) -> Result<Scenario, ScenarioError> {
     let implement = take(implement.map(|(i, _)| i), &mut errors);
     let cycle = take(cycle.map(|(c, _)| c), &mut errors);
     // Without a robot and a soil the controller's missing limits would only repeat that error.
-    let controller = if robot.is_some() && soil.is_some() { take(controller, &mut errors) } else { None };
+    let controller = if robot.is_some() && soil.is_some() {
+        take(controller, &mut errors)
+    } else {
+        None
+    };
     let numerics = take(numerics, &mut errors);
     let options = take(options, &mut errors);
-    let (Some(robot), Some(soil), Some(implement), Some(cycle), Some(controller), Some(numerics), Some(options)) =
-        (robot, soil, implement, cycle, controller, numerics, options)
+    let (
+        Some(robot),
+        Some(soil),
+        Some(implement),
+        Some(cycle),
+        Some(controller),
+        Some(numerics),
+        Some(options),
+    ) = (robot, soil, implement, cycle, controller, numerics, options)
     else {
         return Err(ScenarioError { errors });
     };
-    let scenario = Scenario { robot, soil, implement, cycle, controller, numerics, options };
+    let scenario = Scenario {
+        robot,
+        soil,
+        implement,
+        cycle,
+        controller,
+        numerics,
+        options,
+    };
     scenario.validate()?;
     Ok(scenario)
 }
@@ -122,23 +176,46 @@ fn part<T: DeserializeOwned + serde::Serialize>(
             let preset = match o.remove("preset") {
                 None => None,
                 Some(Value::String(s)) => Some(s),
-                Some(_) => return Err(FieldError::new(format!("{name}.preset"), "must be a string")),
+                Some(_) => {
+                    return Err(FieldError::new(
+                        format!("{name}.preset"),
+                        "must be a string",
+                    ));
+                }
             };
             (preset, o)
         }
-        Some(_) => return Err(FieldError::new(name, format!("must be a preset name ({}) or an object", known.join(", ")))),
+        Some(_) => {
+            return Err(FieldError::new(
+                name,
+                format!("must be a preset name ({}) or an object", known.join(", ")),
+            ));
+        }
     };
     let preset = preset.or(default_preset.map(str::to_owned));
     let mut base = match &preset {
         Some(p) => match lookup(p) {
             Some(t) => to_value(t),
             None => {
-                let field = if spec.get(name).is_some_and(Value::is_object) { format!("{name}.preset") } else { name.to_owned() };
-                return Err(FieldError::new(field, format!("unknown preset \"{p}\"; known: {}", known.join(", "))));
+                let field = if spec.get(name).is_some_and(Value::is_object) {
+                    format!("{name}.preset")
+                } else {
+                    name.to_owned()
+                };
+                return Err(FieldError::new(
+                    field,
+                    format!("unknown preset \"{p}\"; known: {}", known.join(", ")),
+                ));
             }
         },
         None if overrides.is_empty() => {
-            return Err(FieldError::new(name, format!("is required: a preset name ({}) or an object", known.join(", "))));
+            return Err(FieldError::new(
+                name,
+                format!(
+                    "is required: a preset name ({}) or an object",
+                    known.join(", ")
+                ),
+            ));
         }
         None => Value::Object(Map::new()),
     };
@@ -147,7 +224,11 @@ fn part<T: DeserializeOwned + serde::Serialize>(
 }
 
 /// A part without named presets: the defaults in `base`, overridden by the user's object.
-fn part_with_base<T: DeserializeOwned>(spec: &Map<String, Value>, name: &str, mut base: Value) -> Result<T, FieldError> {
+fn part_with_base<T: DeserializeOwned>(
+    spec: &Map<String, Value>,
+    name: &str,
+    mut base: Value,
+) -> Result<T, FieldError> {
     match spec.get(name) {
         None => {}
         Some(o @ Value::Object(_)) => merge(&mut base, o),
@@ -172,11 +253,10 @@ fn parse<T: DeserializeOwned>(name: &str, value: Value) -> Result<T, FieldError>
             };
         }
         // serde_path_to_error already ends the path with the unknown key.
-        if let Some(rest) = reason.strip_prefix("unknown field `") {
-            if let Some((_, expected)) = rest.split_once('`') {
+        if let Some(rest) = reason.strip_prefix("unknown field `")
+            && let Some((_, expected)) = rest.split_once('`') {
                 reason = format!("unknown field{}", expected.replacen(", expected", "; expected", 1));
             }
-        }
         FieldError::new(field, reason)
     })
 }

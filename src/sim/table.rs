@@ -20,10 +20,16 @@ impl Breaks {
         let bucket_start = (0..buckets)
             .map(|b| {
                 let edge = x[0] + b as f64 / inv_bucket;
-                x.partition_point(|&v| v <= edge).saturating_sub(1).min(n - 2)
+                x.partition_point(|&v| v <= edge)
+                    .saturating_sub(1)
+                    .min(n - 2)
             })
             .collect();
-        Breaks { x, bucket_start, inv_bucket }
+        Breaks {
+            x,
+            bucket_start,
+            inv_bucket,
+        }
     }
 
     /// Index `i` of the segment [x_i, x_{i+1}] used for `x` (the end segments extrapolate).
@@ -31,7 +37,7 @@ impl Breaks {
     fn segment(&self, x: f64) -> usize {
         let last = self.x.len() - 2;
         let u = (x - self.x[0]) * self.inv_bucket;
-        if !(u >= 0.0) {
+        if u.is_nan() || u < 0.0 {
             return 0; // below the table, or NaN
         }
         let b = (u as usize).min(self.bucket_start.len() - 1);
@@ -53,7 +59,10 @@ pub struct Table1 {
 impl Table1 {
     pub fn new(x: Vec<f64>, y: Vec<f64>) -> Self {
         assert!(x.len() >= 2 && x.len() == y.len(), "validated table");
-        Table1 { x: Breaks::new(x), y }
+        Table1 {
+            x: Breaks::new(x),
+            y,
+        }
     }
 
     #[inline]
@@ -82,10 +91,17 @@ pub struct Table2 {
 
 impl Table2 {
     pub fn new(x: Vec<f64>, y: Vec<f64>, z: &[Vec<f64>]) -> Self {
-        assert!(x.len() >= 2 && y.len() >= 2 && z.len() == x.len(), "validated table");
+        assert!(
+            x.len() >= 2 && y.len() >= 2 && z.len() == x.len(),
+            "validated table"
+        );
         let flat: Vec<f64> = z.iter().flat_map(|row| row.iter().copied()).collect();
         assert_eq!(flat.len(), x.len() * y.len(), "validated table");
-        Table2 { x: Breaks::new(x), y: Breaks::new(y), z: flat }
+        Table2 {
+            x: Breaks::new(x),
+            y: Breaks::new(y),
+            z: flat,
+        }
     }
 
     #[inline]
@@ -126,7 +142,10 @@ mod tests {
         let b = Breaks::new(x.clone());
         for k in -50..4000 {
             let v = k as f64 * 0.0871;
-            let plain = x.partition_point(|&p| p <= v).saturating_sub(1).min(x.len() - 2);
+            let plain = x
+                .partition_point(|&p| p <= v)
+                .saturating_sub(1)
+                .min(x.len() - 2);
             assert_eq!(b.segment(v), plain, "x = {v}");
         }
         assert_eq!(b.segment(f64::NAN), 0);
@@ -134,7 +153,11 @@ mod tests {
 
     #[test]
     fn bilinear_matches_hand_value() {
-        let t = Table2::new(vec![0.0, 2.0], vec![0.0, 10.0], &[vec![1.0, 3.0], vec![5.0, 7.0]]);
+        let t = Table2::new(
+            vec![0.0, 2.0],
+            vec![0.0, 10.0],
+            &[vec![1.0, 3.0], vec![5.0, 7.0]],
+        );
         // z = 1 + 2x + 0.2y
         assert!((t.eval(1.0, 5.0) - 4.0).abs() < 1e-12);
         assert!((t.eval(3.0, 20.0) - 11.0).abs() < 1e-12);

@@ -62,7 +62,11 @@ fn lerp(a: &Cell, b: &Cell, t: f64) -> Cell {
 impl GroundGrid {
     /// A flat, uniform grid of `points` points; `initial_index` plays the reference's `index_init`.
     pub fn new(points: usize, resolution_m: f64, virgin: Cell, initial_index: usize) -> Self {
-        GroundGrid { cells: vec![virgin; points], resolution_m, last_written: initial_index }
+        GroundGrid {
+            cells: vec![virgin; points],
+            resolution_m,
+            last_written: initial_index,
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -74,7 +78,10 @@ impl GroundGrid {
     }
 
     fn off_grid(&self, x_m: f64) -> OffGrid {
-        OffGrid { x_m, length_m: (self.cells.len() - 1) as f64 * self.resolution_m }
+        OffGrid {
+            x_m,
+            length_m: (self.cells.len() - 1) as f64 * self.resolution_m,
+        }
     }
 
     /// Grid index of x with MATLAB rounding (half away from zero), checked against the bounds.
@@ -125,7 +132,12 @@ impl GroundGrid {
     fn mean(&self, lo: usize, hi: usize) -> Cell {
         let cells = &self.cells[lo..=hi];
         let n = cells.len() as f64;
-        let mut sum = Cell { height_m: 0.0, unit_weight_n_m3: 0.0, cohesion_pa: 0.0, shear_modulus_m: 0.0 };
+        let mut sum = Cell {
+            height_m: 0.0,
+            unit_weight_n_m3: 0.0,
+            cohesion_pa: 0.0,
+            shear_modulus_m: 0.0,
+        };
         for c in cells {
             sum.height_m += c.height_m;
             sum.unit_weight_n_m3 += c.unit_weight_n_m3;
@@ -163,7 +175,14 @@ pub struct Terrain {
 }
 
 impl Terrain {
-    pub fn new(points: usize, resolution_m: f64, virgin: Cell, multipass: MultipassConstants, rear_index: usize, tine_index: usize) -> Self {
+    pub fn new(
+        points: usize,
+        resolution_m: f64,
+        virgin: Cell,
+        multipass: MultipassConstants,
+        rear_index: usize,
+        tine_index: usize,
+    ) -> Self {
         Terrain {
             rear: GroundGrid::new(points, resolution_m, virgin, rear_index),
             tine: GroundGrid::new(points, resolution_m, virgin, tine_index),
@@ -175,14 +194,32 @@ impl Terrain {
     /// One step of ground updates (MODEL §6.2 and §6.4 steps 1–2): the front wheel's first pass
     /// into the rear grid, the merge into the tine grid, and the second pass (with the rear
     /// wheel's slip) written at `second_pass_exit`.
-    pub fn update(&mut self, front_exit: ExitPoint, front_slip: f64, second_pass_exit: ExitPoint, rear_slip: f64) -> Result<(), OffGrid> {
-        let first = pass_cell(&self.virgin, front_exit.z_m, front_slip, 1.0, &self.multipass);
+    pub fn update(
+        &mut self,
+        front_exit: ExitPoint,
+        front_slip: f64,
+        second_pass_exit: ExitPoint,
+        rear_slip: f64,
+    ) -> Result<(), OffGrid> {
+        let first = pass_cell(
+            &self.virgin,
+            front_exit.z_m,
+            front_slip,
+            1.0,
+            &self.multipass,
+        );
         let (lo, hi) = self.rear.write_pass(front_exit.x_m, first)?;
         // §6.4 step 1: the tine grid takes the rear grid's fresh points.
         for j in lo..=hi {
             self.tine.cells[j] = self.rear.cells[j];
         }
-        let second = pass_cell(&self.virgin, second_pass_exit.z_m, rear_slip, 2.0, &self.multipass);
+        let second = pass_cell(
+            &self.virgin,
+            second_pass_exit.z_m,
+            rear_slip,
+            2.0,
+            &self.multipass,
+        );
         self.tine.write_pass(second_pass_exit.x_m, second)?;
         Ok(())
     }
@@ -193,9 +230,18 @@ mod tests {
     use super::*;
 
     fn virgin() -> Cell {
-        Cell { height_m: 0.0, unit_weight_n_m3: 15000.0, cohesion_pa: 3000.0, shear_modulus_m: 0.008 }
+        Cell {
+            height_m: 0.0,
+            unit_weight_n_m3: 15000.0,
+            cohesion_pa: 3000.0,
+            shear_modulus_m: 0.008,
+        }
     }
-    const K: MultipassConstants = MultipassConstants { k1: 0.1178, k2: 0.1672, k3: 0.0348 };
+    const K: MultipassConstants = MultipassConstants {
+        k1: 0.1178,
+        k2: 0.1672,
+        k3: 0.0348,
+    };
 
     #[test]
     fn pass_raises_density_and_lowers_k_by_the_multipass_factor() {
@@ -210,9 +256,15 @@ mod tests {
     #[test]
     fn gap_is_filled_linearly_between_writes() {
         let mut g = GroundGrid::new(100, 0.01, virgin(), 10);
-        let a = Cell { height_m: -0.01, ..virgin() };
+        let a = Cell {
+            height_m: -0.01,
+            ..virgin()
+        };
         g.write_pass(0.10, a).unwrap();
-        let b = Cell { height_m: -0.05, ..virgin() };
+        let b = Cell {
+            height_m: -0.05,
+            ..virgin()
+        };
         let (lo, hi) = g.write_pass(0.14, b).unwrap();
         assert_eq!((lo, hi), (11, 14));
         for (j, want) in [(11, -0.02), (12, -0.03), (13, -0.04), (14, -0.05)] {
@@ -225,7 +277,14 @@ mod tests {
     #[test]
     fn reads_round_like_matlab_and_reject_off_grid() {
         let mut g = GroundGrid::new(50, 0.01, virgin(), 0);
-        g.write_pass(0.02, Cell { height_m: -0.04, ..virgin() }).unwrap(); // fills 1, 2
+        g.write_pass(
+            0.02,
+            Cell {
+                height_m: -0.04,
+                ..virgin()
+            },
+        )
+        .unwrap(); // fills 1, 2
         // window 0.006..0.031 rounds to points 1..3 (half away from zero): (−0.02 −0.04 + 0)/3
         let m = g.mean_round(0.006, 0.031).unwrap();
         assert!((m.height_m + 0.02).abs() < 1e-12);

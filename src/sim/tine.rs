@@ -22,7 +22,15 @@ pub struct TineForce {
 
 /// Söhne's draft force of one tine at working `depth` [m], tine speed `speed` [m/s] and effective
 /// tine angle `angle` [rad] (MODEL §8.5). Zero when the tine is out of the soil.
-pub fn draft_force(depth: f64, speed: f64, angle: f64, width: f64, length: f64, soil: &TineSoil, g: f64) -> TineForce {
+pub fn draft_force(
+    depth: f64,
+    speed: f64,
+    angle: f64,
+    width: f64,
+    length: f64,
+    soil: &TineSoil,
+    g: f64,
+) -> TineForce {
     if depth < 0.0 {
         return TineForce::default();
     }
@@ -47,5 +55,8 @@ pub fn draft_force(depth: f64, speed: f64, angle: f64, width: f64, length: f64, 
     let shear_term = sin_b + tan_phi * cos_b;
     let z = (cos_b - tan_phi * sin_b) / shear_term + tool_ratio;
     let x = soil_mass * g / z + (acceleration_force + cohesion_force) / (z * shear_term);
-    TineForce { x, z: x * tool_ratio }
+    TineForce {
+        x,
+        z: x * tool_ratio,
+    }
 }

@@ -25,7 +25,14 @@ pub struct ContactSoil {
 }
 
 impl ContactSoil {
-    pub fn new(cohesion_pa: f64, cohesive_modulus: f64, frictional_modulus: f64, friction_angle_rad: f64, shear_modulus_m: f64, unit_weight_n_m3: f64) -> Self {
+    pub fn new(
+        cohesion_pa: f64,
+        cohesive_modulus: f64,
+        frictional_modulus: f64,
+        friction_angle_rad: f64,
+        shear_modulus_m: f64,
+        unit_weight_n_m3: f64,
+    ) -> Self {
         ContactSoil {
             cohesion_pa,
             cohesive_modulus,
@@ -40,7 +47,12 @@ impl ContactSoil {
 
     /// The same soil with the cohesion, unit weight and shear modulus a rut has (MODEL §6.3).
     pub fn with_rut(&self, cohesion_pa: f64, unit_weight_n_m3: f64, shear_modulus_m: f64) -> Self {
-        ContactSoil { cohesion_pa, unit_weight_n_m3, shear_modulus_m, ..*self }
+        ContactSoil {
+            cohesion_pa,
+            unit_weight_n_m3,
+            shear_modulus_m,
+            ..*self
+        }
     }
 }
 
@@ -120,11 +132,14 @@ fn theta_m(slip: f64, entry_angle: f64, beta0: f64, k: &TireConstants) -> (f64, 
         return (slip_value, 1.0);
     }
     let a = beta0 / (1.0 + beta1);
-    let skid_value = (2.0
-        * (-a + (a * a + (1.0 - beta1) / (1.0 + beta1)).sqrt()).atan())
-    .min(k.theta_m_max * entry_angle);
+    let skid_value = (2.0 * (-a + (a * a + (1.0 - beta1) / (1.0 + beta1)).sqrt()).atan())
+        .min(k.theta_m_max * entry_angle);
     let base = slip / k.slip_tolerance + 1.0;
-    let c_blend = if k.blend_exponent == 3.0 { base * base * base } else { base.powf(k.blend_exponent) };
+    let c_blend = if k.blend_exponent == 3.0 {
+        base * base * base
+    } else {
+        base.powf(k.blend_exponent)
+    };
     let theta = if slip < -k.slip_tolerance {
         skid_value
     } else if slip <= 0.0 {
@@ -136,7 +151,14 @@ fn theta_m(slip: f64, entry_angle: f64, beta0: f64, k: &TireConstants) -> (f64, 
 }
 
 impl Profile {
-    fn new(h: f64, slip: f64, radius: f64, width: f64, soil: &ContactSoil, k: &TireConstants) -> Self {
+    fn new(
+        h: f64,
+        slip: f64,
+        radius: f64,
+        width: f64,
+        soil: &ContactSoil,
+        k: &TireConstants,
+    ) -> Self {
         let entry_angle = entry_angle(h, radius);
         let exit_angle = k.exit_angle_rad;
         let (theta_m, c_blend) = theta_m(slip, entry_angle, soil.beta0, k);
@@ -174,7 +196,11 @@ impl Profile {
     #[inline]
     fn stress_from_base(&self, base: f64) -> f64 {
         // Round-off can leave `base` a hair below zero at ϑ_e; the stress there is zero.
-        if base <= 0.0 { 0.0 } else { self.stiffness * (self.n * base.ln()).exp() }
+        if base <= 0.0 {
+            0.0
+        } else {
+            self.stiffness * (self.n * base.ln()).exp()
+        }
     }
 
     /// Normal stress σ(ϑ) (MODEL §4.6); `cos_t` = cos ϑ.
@@ -185,7 +211,8 @@ impl Profile {
         } else {
             // The rear region maps [ϑ_b, ϑ_m] linearly onto [ϑ_e, ϑ_m].
             let image = self.entry_angle
-                - (theta - self.exit_angle) / (self.theta_m - self.exit_angle) * (self.entry_angle - self.theta_m);
+                - (theta - self.exit_angle) / (self.theta_m - self.exit_angle)
+                    * (self.entry_angle - self.theta_m);
             image.cos() - self.cos_e
         };
         self.stress_from_base(base)
@@ -194,13 +221,13 @@ impl Profile {
     /// Shear displacement j(ϑ) (MODEL §4.7); `sin_t` = sin ϑ.
     #[inline]
     fn shear_displacement(&self, theta: f64, sin_t: f64, radius: f64, k: &TireConstants) -> f64 {
-        let slip_j = || radius * ((self.entry_angle - theta) - (1.0 - self.slip) * (self.sin_e - sin_t));
+        let slip_j =
+            || radius * ((self.entry_angle - theta) - (1.0 - self.slip) * (self.sin_e - sin_t));
         let skid_j = || {
             let f = 1.0 + self.abs_slip;
             if theta >= self.theta_m {
                 radius
-                    * ((self.entry_angle - theta) * (1.0 + self.k_v * f)
-                        - f * (self.sin_e - sin_t))
+                    * ((self.entry_angle - theta) * (1.0 + self.k_v * f) - f * (self.sin_e - sin_t))
             } else {
                 radius * ((self.theta_m - theta) - f * (self.sin_m - sin_t))
             }
@@ -216,7 +243,15 @@ impl Profile {
 
     /// Shear stress τ(ϑ) for normal stress σ (MODEL §4.8).
     #[inline]
-    fn shear_stress(&self, theta: f64, sin_t: f64, sigma: f64, radius: f64, soil: &ContactSoil, k: &TireConstants) -> f64 {
+    fn shear_stress(
+        &self,
+        theta: f64,
+        sin_t: f64,
+        sigma: f64,
+        radius: f64,
+        soil: &ContactSoil,
+        k: &TireConstants,
+    ) -> f64 {
         let tau_max = soil.cohesion_pa + sigma * self.tan_phi;
         let j = self.shear_displacement(theta, sin_t, radius, k);
         (tau_max * (1.0 - (-j / soil.shear_modulus_m).exp())).clamp(-tau_max.abs(), tau_max.abs())
@@ -295,7 +330,12 @@ impl Rule {
     }
     pub fn gauss(n: usize) -> Rule {
         // Map [−1, 1] to u ∈ [0, 1].
-        Rule::Gauss { nodes: gauss_legendre(n).into_iter().map(|(x, w)| (0.5 * (x + 1.0), 0.5 * w)).collect() }
+        Rule::Gauss {
+            nodes: gauss_legendre(n)
+                .into_iter()
+                .map(|(x, w)| (0.5 * (x + 1.0), 0.5 * w))
+                .collect(),
+        }
     }
 }
 
@@ -322,12 +362,21 @@ pub fn contact_forces(
     match rule {
         Rule::Trapezoid { points_per_degree } => {
             // MODEL §4.4: N points from ϑ_b to ϑ_e inclusive, trapezoid weights (§4.8).
-            let n_points = ((points_per_degree * (p.entry_angle - p.exit_angle) / DEG).ceil() as usize).max(2);
+            let n_points =
+                ((points_per_degree * (p.entry_angle - p.exit_angle) / DEG).ceil() as usize).max(2);
             let step = (p.entry_angle - p.exit_angle) / (n_points - 1) as f64;
             for i in 0..n_points {
                 // MATLAB linspace: the last point is exactly ϑ_e.
-                let theta = if i + 1 == n_points { p.entry_angle } else { p.exit_angle + step * i as f64 };
-                let weight = if i == 0 || i + 1 == n_points { 0.5 * step } else { step };
+                let theta = if i + 1 == n_points {
+                    p.entry_angle
+                } else {
+                    p.exit_angle + step * i as f64
+                };
+                let weight = if i == 0 || i + 1 == n_points {
+                    0.5 * step
+                } else {
+                    step
+                };
                 let (sin_t, cos_t) = theta.sin_cos();
                 let sigma = p.normal_stress(theta, cos_t);
                 let tau = p.shear_stress(theta, sin_t, sigma, radius, soil, k);
@@ -360,7 +409,13 @@ pub fn contact_forces(
     let f_tau_x = wr * sums.tau_cos;
     let torque_nm = wr * radius * sums.tau;
     // MODEL §4.9: single-argument arctan, clamped to the contact arc (NaN → ϑ_e).
-    let clamp_angle = |a: f64| if a.is_nan() { p.entry_angle } else { a.max(p.exit_angle).min(p.entry_angle) };
+    let clamp_angle = |a: f64| {
+        if a.is_nan() {
+            p.entry_angle
+        } else {
+            a.max(p.exit_angle).min(p.entry_angle)
+        }
+    };
     let mut psi_sigma = clamp_angle((-f_sigma_x / f_sigma_z).atan());
     let mut psi_tau = clamp_angle((f_tau_z / f_tau_x).atan());
     let slow = 0.3 / 3.6;
@@ -369,7 +424,15 @@ pub fn contact_forces(
         psi_sigma *= scale;
         psi_tau *= scale;
     }
-    ContactForces { torque_nm, f_sigma_z, f_sigma_x, f_tau_z, f_tau_x, psi_sigma, psi_tau }
+    ContactForces {
+        torque_nm,
+        f_sigma_z,
+        f_sigma_x,
+        f_tau_z,
+        f_tau_x,
+        psi_sigma,
+        psi_tau,
+    }
 }
 
 /// Which of the three tire instances a force belongs to (MODEL §4.12).
@@ -383,7 +446,13 @@ pub enum TireInstance {
 /// The post-processing rules R1–R5 of MODEL §4.10, applied in order.
 /// `speed` = robot CoG speed, `spin` = the wheel's relative spin, `low_speed_factor` = whether
 /// rule R4 applies to this instance (front: drive ≠ FWD, rear: drive = FWD, harrow: always).
-pub fn apply_low_speed_rules(f: &mut ContactForces, instance: TireInstance, speed: f64, spin: f64, low_speed_factor: bool) {
+pub fn apply_low_speed_rules(
+    f: &mut ContactForces,
+    instance: TireInstance,
+    speed: f64,
+    spin: f64,
+    low_speed_factor: bool,
+) {
     // R1
     if spin <= 0.0 && speed <= 0.0 {
         f.f_sigma_x = 0.0;
@@ -398,7 +467,11 @@ pub fn apply_low_speed_rules(f: &mut ContactForces, instance: TireInstance, spee
     }
     // R3: restoring push when rolling backwards.
     if speed < 0.0 {
-        let coefficient = if instance == TireInstance::Harrow { 200.0 } else { 500.0 };
+        let coefficient = if instance == TireInstance::Harrow {
+            200.0
+        } else {
+            500.0
+        };
         f.f_tau_x = f.f_tau_x.max(coefficient * speed.abs());
     }
     // R4
@@ -420,7 +493,13 @@ pub const SLIP_BLEND_LOWER_M_S: f64 = 0.1 / 3.6;
 /// Slip ratio (MODEL §5). `radius` of the wheel, `cog_speed` = robot CoG x-speed (selects the
 /// blend), `wheel_speed` = bottom-point x-speed v_w, `abs_spin` = absolute wheel angular speed,
 /// `upper_blend_speed` = v_u. Below v_u the value is partly a velocity difference [m/s].
-pub fn slip_ratio(radius: f64, cog_speed: f64, wheel_speed: f64, abs_spin: f64, upper_blend_speed: f64) -> f64 {
+pub fn slip_ratio(
+    radius: f64,
+    cog_speed: f64,
+    wheel_speed: f64,
+    abs_spin: f64,
+    upper_blend_speed: f64,
+) -> f64 {
     let v_hat = cog_speed.max(0.0);
     let v_l = SLIP_BLEND_LOWER_M_S;
     let delta = abs_spin * radius - wheel_speed;
@@ -447,7 +526,15 @@ pub struct RigPoint {
 /// Finds the sinkage at which F_σz + F_τz equals `load_n` at slip `slip` (bisection on h over
 /// the lower half of the wheel), at a rig speed of 2 m/s and without the low-speed rules.
 /// `None` if even the deepest contact cannot carry the load.
-pub fn sinkage_at_load(load_n: f64, slip: f64, radius: f64, width: f64, soil: &ContactSoil, k: &TireConstants, rule: &Rule) -> Option<RigPoint> {
+pub fn sinkage_at_load(
+    load_n: f64,
+    slip: f64,
+    radius: f64,
+    width: f64,
+    soil: &ContactSoil,
+    k: &TireConstants,
+    rule: &Rule,
+) -> Option<RigPoint> {
     let rig_speed = 2.0;
     let vertical = |h: f64| {
         let f = contact_forces(h, slip, rig_speed, radius, width, soil, k, rule);
@@ -459,11 +546,19 @@ pub fn sinkage_at_load(load_n: f64, slip: f64, radius: f64, width: f64, soil: &C
     }
     for _ in 0..200 {
         let mid = 0.5 * (shallow + deep);
-        if vertical(mid) < load_n { shallow = mid } else { deep = mid }
+        if vertical(mid) < load_n {
+            shallow = mid
+        } else {
+            deep = mid
+        }
         if (shallow - deep).abs() < 1e-12 {
             break;
         }
     }
     let h = 0.5 * (shallow + deep);
-    Some(RigPoint { slip, sinkage_m: h, forces: contact_forces(h, slip, rig_speed, radius, width, soil, k, rule) })
+    Some(RigPoint {
+        slip,
+        sinkage_m: h,
+        forces: contact_forces(h, slip, rig_speed, radius, width, soil, k, rule),
+    })
 }

@@ -1,0 +1,233 @@
+//! The `tilth` binary as a user runs it.
+
+use std::process::Command;
+
+use serde_json::Value;
+
+fn tilth(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tilth"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn run_json_has_the_documented_fields() {
+    let (code, out, err) = tilth(&[
+        "run",
+        "--robot",
+        "AWD",
+        "--soil",
+        "sandy-loam",
+        "--set-depth-m",
+        "0.03",
+        "--speed-kmh",
+        "6",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    for key in [
+        "success",
+        "failure_reason",
+        "wh_per_km",
+        "kwh_per_ha",
+        "ha_per_charge",
+        "time_to_target_s",
+        "cycle_duration_s",
+        "regenerated_wh",
+        "losses_wh_per_km",
+        "energy_balance_residual",
+        "simulated_time_s",
+        "constant_speed",
+        "p_gain",
+        "wall_time_s",
+        "model_version",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    for key in [
+        "robot_tires",
+        "harrow_tires",
+        "tines",
+        "motor",
+        "drivetrain",
+        "brakes",
+        "battery",
+        "auxiliary",
+    ] {
+        assert!(
+            v["losses_wh_per_km"][key].is_number(),
+            "missing losses.{key}"
+        );
+    }
+    for key in [
+        "speed_kmh",
+        "slip_front",
+        "slip_rear",
+        "draft_force_n",
+        "tine_force_x_n",
+        "tine_force_z_n",
+        "tine_depth_front_m",
+        "tine_depth_back_m",
+        "rear_tire_bottom_z_m",
+        "harrow_tire_bottom_z_m",
+        "motor_power_front_kw",
+        "motor_power_rear_kw",
+    ] {
+        assert!(
+            v["constant_speed"][key].is_number(),
+            "missing constant_speed.{key}"
+        );
+    }
+    assert_eq!(v["success"], true);
+    // kWh/ha = (Wh/km)/130 for the 1.3 m harrow (MODEL §11.2).
+    let (whkm, kwhha) = (
+        v["wh_per_km"].as_f64().unwrap(),
+        v["kwh_per_ha"].as_f64().unwrap(),
+    );
+    assert!((whkm / 130.0 - kwhha).abs() < 1e-9);
+}
+
+#[test]
+fn bad_input_is_named_and_exits_2() {
+    let (code, _, err) = tilth(&[
+        "run",
+        "--robot",
+        "AWD",
+        "--soil",
+        "sandy-loam",
+        "--speed-kmh",
+        "NaN",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("cycle.speed_kmh"), "{err}");
+    let (code, _, err) = tilth(&["run", "--robot", "AWD", "--soil", "peat"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("soil") && err.contains("peat"), "{err}");
+    let (code, _, err) = tilth(&["wheel", "--slip", "0.5:0.1:0.1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--slip"), "{err}");
+}
+
+#[test]
+fn series_csv_has_a_header_and_rows_every_interval() {
+    let dir = std::env::temp_dir().join(format!("tilth-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("series.csv");
+    let p = path.to_str().unwrap();
+    let (code, _, err) = tilth(&[
+        "run",
+        "--robot",
+        "RWD2",
+        "--soil",
+        "sandy-loam",
+        "--speed-kmh",
+        "8",
+        "--distance-m",
+        "20",
+        "--series",
+        p,
+        "--series-interval-s",
+        "0.1",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "time_s");
+    for col in [
+        "speed_kmh",
+        "reference_speed_kmh",
+        "slip_rear",
+        "sinkage_front_m",
+        "hook_force_x_n",
+        "motor_power_rear_w",
+        "battery_current_a",
+        "soc",
+        "throttle_rear",
+        "brake_front",
+    ] {
+        assert!(header.contains(&col), "missing column {col}");
+    }
+    let times: Vec<f64> = lines
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(times.len() > 100);
+    assert!((times[1] - times[0] - 0.1).abs() < 1e-9);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn wheel_rig_reproduces_the_constant_load_table() {
+    let (code, out, err) = tilth(&[
+        "wheel",
+        "--soil",
+        "clayey-loam",
+        "--load-n",
+        "1500",
+        "--slip",
+        "0.2:0.2:0.1",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let p = &v["points"][0];
+    // MODEL §4.13: h = −0.04477 m, F_x = 492.93 N at s = 0.2.
+    assert!((p["sinkage_m"].as_f64().unwrap() - 0.04477).abs() < 1e-5);
+    assert!((p["force_x_n"].as_f64().unwrap() - 492.93).abs() < 0.5);
+}
+
+/// The public reference tables plug in as user tables (comparison only; they are not in the repo).
+#[test]
+fn reference_tables_plug_in_and_give_similar_energy() {
+    let reference = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference");
+    if !reference.exists() {
+        eprintln!("../shared/reference is not beside the checkout; skipping");
+        return;
+    }
+    let f = |n: &str| reference.join(n).to_str().unwrap().to_owned();
+    let base = [
+        "run",
+        "--robot",
+        "RWD2",
+        "--soil",
+        "sandy-loam",
+        "--set-depth-m",
+        "0.074",
+        "--speed-kmh",
+        "8",
+        "--json",
+    ];
+    let (code, own, err) = tilth(&base);
+    assert_eq!(code, 0, "{err}");
+    let mut args: Vec<String> = base.iter().map(|s| s.to_string()).collect();
+    for (flag, file) in [
+        ("--motor-efficiency", "motor_efficiency_generic_awd.json"),
+        ("--motor-torque-curve", "motor_torque_curve_awd.json"),
+        ("--battery", "battery_nmc_pack.json"),
+    ] {
+        args.push(flag.into());
+        args.push(f(file));
+    }
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (code, theirs, err) = tilth(&argv);
+    assert_eq!(code, 0, "{err}");
+    let own: Value = serde_json::from_str(&own).unwrap();
+    let theirs: Value = serde_json::from_str(&theirs).unwrap();
+    let (a, b) = (
+        own["wh_per_km"].as_f64().unwrap(),
+        theirs["wh_per_km"].as_f64().unwrap(),
+    );
+    assert!(theirs["success"].as_bool().unwrap());
+    // Different maps, same robot: within 5 %; and not identical (the tables were used).
+    assert!(
+        (a - b).abs() / b < 0.05 && a != b,
+        "own {a} vs reference tables {b}"
+    );
+}
