@@ -4,7 +4,7 @@
 use super::body::{self, AxleForces, HitchSystem};
 use super::control::{Commands, CycleReference, control_value};
 use super::kinematics::{Rotation, TineRowPose, Vec2, point_velocity, wheel_point};
-use super::model::{G, MAX_TINE_ROWS, Model, SPAWN_DEPTH_M, START_X_M};
+use super::model::{G, MAX_TINE_ROWS, Model, SPAWN_DEPTH_M, START_X_M, TineRowGeometry};
 use super::outcome::Sample;
 use super::scenario::Drive;
 use super::terrain::{ExitPoint, OffGrid, Terrain};
