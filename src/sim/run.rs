@@ -148,8 +148,11 @@ impl Averages {
 }
 
 /// How the loop ended.
+#[derive(Debug, Clone, PartialEq)]
 enum End {
     Completed,
+    /// Stopped by an [`EarlyStop`] condition.
+    Early,
     TimeLimit,
     Stalled,
     NonFinite,
@@ -163,8 +166,61 @@ pub fn simulate(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Outc
     run_model(&model, observer)
 }
 
+/// When a search run may stop before the cycle is over.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EarlyStop {
+    /// Once the robot first reaches 98 % of the target speed in the main cycle.
+    pub at_target: bool,
+    /// When the main-cycle deceleration begins: success (MODEL §11.3) is decided by then.
+    pub at_deceleration: bool,
+    /// After this many seconds of the constant-speed section (enough to average the tine depth).
+    pub after_constant_s: Option<f64>,
+}
+
+/// What a search run tells: whether and when the target was reached, and the constant-speed
+/// averages up to the stop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Probe {
+    pub time_to_target_s: Option<f64>,
+    pub constant_speed: Option<ConstantSpeed>,
+    /// Why the target was not reached, when that is decided (None if it was, or if the run was
+    /// stopped before it could be decided).
+    pub failure_reason: Option<FailureReason>,
+    pub simulated_time_s: f64,
+}
+
+/// Everything the loop records for the metrics.
+struct Trace {
+    end: End,
+    y: State,
+    t_last: f64,
+    main_start: Option<f64>,
+    baseline: Option<(State, f64)>,
+    distance: f64,
+    averages: Averages,
+    time_to_target: Option<f64>,
+    peak_speed: Option<f64>,
+    series: Option<Series>,
+}
+
 /// Runs a prepared model (MODEL §2.5–2.7) and evaluates it (§11).
 pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimError> {
+    let trace = run_loop(m, EarlyStop::default(), observer)?;
+    Ok(evaluate(m, trace))
+}
+
+/// A search run: stops early as `stop` says and reports the target and the averages.
+pub fn probe_model(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<Probe, SimError> {
+    let trace = run_loop(m, stop, observer)?;
+    let decided = !(trace.end == End::Early && trace.time_to_target.is_none() && !stop.at_deceleration);
+    let simulated_time_s = trace.t_last;
+    let time_to_target_s = trace.time_to_target;
+    let constant_speed = trace.averages.mean();
+    let failure_reason = if decided { classify(m, &trace).0 } else { None };
+    Ok(Probe { time_to_target_s, constant_speed, failure_reason, simulated_time_s })
+}
+
+fn run_loop(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<Trace, SimError> {
     let h = m.h;
     let mut y = engine::initial_state(m);
     let mut terrain = Terrain::new(
@@ -256,6 +312,18 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
         if t >= m.time_limit_s {
             break End::TimeLimit;
         }
+        if (stop.at_target && time_to_target.is_some())
+            || (stop.at_deceleration && cycle.main.triggered())
+            || stop.after_constant_s.is_some_and(|s| averages.n * h >= s)
+        {
+            break End::Early;
+        }
+        // A robot that stays below a tenth of the target long into the main cycle is not going.
+        if cycle.main_start(&m.cycle).is_some_and(|t_mc| t - t_mc > m.stall_timeout_s)
+            && peak_speed.unwrap_or(0.0) < DID_NOT_MOVE_FRACTION * v_max
+        {
+            break End::Stalled;
+        }
         if d.reference <= 0.0 || y[ix::X] > progress_x + 0.01 {
             progress_x = y[ix::X];
             progress_t = t;
@@ -278,9 +346,24 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
         y = next;
         k += 1;
     };
-    let t_last = k as f64 * h;
+    Ok(Trace {
+        end,
+        y,
+        t_last: k as f64 * h,
+        main_start: cycle.main_start(&m.cycle),
+        baseline,
+        distance,
+        averages,
+        time_to_target,
+        peak_speed,
+        series,
+    })
+}
 
-    // Metrics over the main cycle.
+/// The outcome of a complete run (MODEL §11).
+fn evaluate(m: &Model, trace: Trace) -> Outcome {
+    let (reason, detail) = classify(m, &trace);
+    let Trace { end, y, t_last, main_start, baseline, distance, averages, time_to_target, peak_speed, series } = trace;
     let mut outcome = Outcome {
         success: false,
         failure_reason: None,
@@ -317,28 +400,36 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
         outcome.losses_wh_per_km = Some(w.losses_per_km(distance));
         outcome.mechanical_energy_change_wh = Some(w.mechanical_change_wh);
         outcome.energy_balance_residual = Some(w.residual());
-        outcome.cycle_duration_s = cycle.main_start(&m.cycle).map(|t_mc| t_last - t_mc);
+        outcome.cycle_duration_s = main_start.map(|t_mc| t_last - t_mc);
     }
+    outcome.success = reason.is_none();
+    outcome.failure_reason = reason;
+    outcome.failure_detail = detail;
+    outcome
+}
 
+/// Success or the failure reason of a run (MODEL §11.3).
+fn classify(m: &Model, trace: &Trace) -> (Option<FailureReason>, Option<String>) {
+    let v_max = m.cycle.speed;
     let target = 3.6 * v_max;
-    let (reason, detail) = match end {
-        End::Completed if time_to_target.is_some() => (None, None),
-        End::Completed => {
-            let peak = outcome.peak_speed_kmh.unwrap_or(0.0);
-            let n = averages.n.max(1.0);
+    match &trace.end {
+        End::Completed | End::Early if trace.time_to_target.is_some() => (None, None),
+        End::Completed | End::Early => {
+            let peak = 3.6 * trace.peak_speed.unwrap_or(0.0);
+            let n = trace.averages.n.max(1.0);
             let detail = |what: &str| {
                 Some(format!(
                     "reached at most {peak:.2} km/h of the {target:.2} km/h target: {what}"
                 ))
             };
-            if averages.traction_limited >= averages.saturated
-                && averages.traction_limited > 0.05 * n
+            if trace.averages.traction_limited >= trace.averages.saturated
+                && trace.averages.traction_limited > 0.05 * n
             {
                 (
                     Some(FailureReason::TractionLimited),
                     detail("traction control was cutting the drive torque"),
                 )
-            } else if averages.saturated > 0.05 * n {
+            } else if trace.averages.saturated > 0.05 * n {
                 (
                     Some(FailureReason::TorqueLimited),
                     detail("the motors were at their torque or power limit"),
@@ -354,12 +445,12 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
             }
         }
         End::TimeLimit | End::Stalled => {
-            let moved = y[ix::MAIN_DISTANCE];
+            let moved = trace.y[ix::MAIN_DISTANCE];
             // Creeping at a few per cent of the target (a wheel spinning in its own hole) counts as
             // not moving, as the study reports it.
-            if moved < 1.0 || peak_speed.unwrap_or(0.0) < DID_NOT_MOVE_FRACTION * v_max {
-                let why = if matches!(end, End::Stalled) {
-                    format!("stalled for {} s", m.stall_timeout_s)
+            if moved < 1.0 || trace.peak_speed.unwrap_or(0.0) < DID_NOT_MOVE_FRACTION * v_max {
+                let why = if trace.end == End::Stalled {
+                    format!("no progress for {} s", m.stall_timeout_s)
                 } else {
                     "ran out of time".to_owned()
                 };
@@ -368,7 +459,7 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
                     Some(format!(
                         "the robot did not get going ({why}; {:.2} m of the main cycle, at most {:.2} km/h)",
                         moved.max(0.0),
-                        3.6 * peak_speed.unwrap_or(0.0)
+                        3.6 * trace.peak_speed.unwrap_or(0.0)
                     )),
                 )
             } else {
@@ -383,12 +474,9 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
         }
         End::NonFinite => (
             Some(FailureReason::NonFiniteState),
-            Some(format!("the state became non-finite at t = {t_last:.3} s")),
+            Some(format!("the state became non-finite at t = {:.3} s", trace.t_last)),
         ),
-        End::OffGrid(e) => (Some(FailureReason::LeftGroundGrid), Some(e)),
-    };
-    outcome.success = reason.is_none();
-    outcome.failure_reason = reason;
-    outcome.failure_detail = detail;
-    Ok(outcome)
+        End::OffGrid(e) => (Some(FailureReason::LeftGroundGrid), Some(e.clone())),
+    }
 }
+
