@@ -7,6 +7,7 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand};
 use serde_json::{Value, json};
 
+use crate::sim::calibrate::{self, DepthChoice, GainChoice};
 use crate::sim::{self, Outcome, presets, spec};
 
 #[derive(Parser)]
@@ -41,15 +42,20 @@ struct RunArgs {
     /// Soil preset: sandy-loam, clayey-loam.
     #[arg(long)]
     soil: Option<String>,
-    /// Set tine depth [m] (tip depth at nominal height).
-    #[arg(long)]
+    /// Set tine depth [m]: the tip depth when robot and harrow stand at nominal height.
+    #[arg(long, conflicts_with = "tine_depth_m")]
     set_depth_m: Option<f64>,
+    /// Actual average tine depth [m] over the constant-speed section, as the study reports
+    /// depths; tilth finds the set depth that gives it (within 2 mm).
+    #[arg(long)]
+    tine_depth_m: Option<f64>,
     /// Target (cruise) speed [km/h].
     #[arg(long)]
     speed_kmh: Option<f64>,
-    /// Proportional gain of the speed controller.
-    #[arg(long)]
-    p_gain: Option<f64>,
+    /// Proportional gain of the speed controller, or `auto`: the lowest gain (up to 30) with
+    /// which the robot reaches the target speed.
+    #[arg(long, default_value = "auto", value_parser = parse_gain)]
+    p_gain: GainChoice,
     /// Main-cycle distance [m].
     #[arg(long)]
     distance_m: Option<f64>,
@@ -109,6 +115,16 @@ struct PresetsArgs {
     /// Print the full preset contents as JSON.
     #[arg(long)]
     json: bool,
+}
+
+fn parse_gain(text: &str) -> Result<GainChoice, String> {
+    if text == "auto" {
+        return Ok(GainChoice::AUTO);
+    }
+    match text.parse::<f64>() {
+        Ok(g) if g.is_finite() && g > 0.0 => Ok(GainChoice::Fixed(g)),
+        _ => Err(format!("expected a positive number or \"auto\", got \"{text}\"")),
+    }
 }
 
 /// A CLI failure: message and exit code 2 for bad input, 1 otherwise.
@@ -196,7 +212,6 @@ fn run_spec(a: &RunArgs) -> Result<Value, Failure> {
         ("implement.set_depth_m", a.set_depth_m),
         ("cycle.speed_kmh", a.speed_kmh),
         ("cycle.distance_m", a.distance_m),
-        ("controller.p_gain", a.p_gain),
         ("numerics.time_step_s", a.time_step_s),
         ("numerics.series_interval_s", a.series_interval_s),
     ];
@@ -248,23 +263,41 @@ fn run_spec(a: &RunArgs) -> Result<Value, Failure> {
 
 fn run(a: RunArgs) -> Result<ExitCode, Failure> {
     let spec = run_spec(&a)?;
-    let scenario = spec::resolve(&spec).map_err(|e| Failure(e.to_string(), 2))?;
+    let mut scenario = spec::resolve(&spec).map_err(|e| Failure(e.to_string(), 2))?;
     if a.print_scenario {
         println!("{}", serde_json::to_string_pretty(&scenario)?);
         return Ok(ExitCode::SUCCESS);
     }
+    if let GainChoice::Fixed(g) = a.p_gain {
+        scenario.controller.p_gain = g;
+    }
+    if let Some(t) = a.tine_depth_m {
+        if !(t.is_finite() && (0.0..=0.4).contains(&t)) {
+            return Err(Failure(format!("--tine-depth-m: must be between 0 and 0.4 m, got {t}"), 2));
+        }
+    }
+    scenario.validate().map_err(|e| Failure(e.to_string(), 2))?;
+    let depth = a.tine_depth_m.map_or(DepthChoice::Set, DepthChoice::Target);
     let started = Instant::now();
-    let outcome =
-        sim::simulate(&scenario, &mut sim::Unobserved).map_err(|e| Failure(e.to_string(), 1))?;
+    let calibrated = calibrate::calibrate(&scenario, depth, a.p_gain, &mut sim::Unobserved).map_err(|e| Failure(e.to_string(), 1))?;
     let wall = started.elapsed().as_secs_f64();
+    let scenario = calibrated.scenario;
+    let outcome = calibrated.outcome;
     if let (Some(path), Some(series)) = (&a.series, &outcome.series) {
         write_series_csv(path, series)
             .map_err(|e| Failure(format!("{}: {e}", path.display()), 1))?;
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report(&outcome, wall))?);
+        let mut v = report(&outcome, wall);
+        v["set_depth_m"] = json!(scenario.implement.set_depth_m);
+        v["calibration"] = json!({"depth": calibrated.depth, "gain": calibrated.gain, "effort": calibrated.effort});
+        println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         print_summary(&scenario, &outcome, wall);
+        let e = calibrated.effort;
+        if e.runs > 1 {
+            println!("calibration   {} runs, {:.1} simulated s in all", e.runs, e.simulated_s);
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

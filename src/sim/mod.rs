@@ -6,6 +6,7 @@
 
 pub mod battery;
 pub mod body;
+pub mod calibrate;
 pub mod control;
 pub mod energy;
 pub mod engine;

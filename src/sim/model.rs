@@ -90,6 +90,8 @@ pub struct Model {
     /// Nominal duration of the whole run, for progress reports.
     pub nominal_time_s: f64,
     pub p_gain: f64,
+    /// Set tine depth the rows were placed at.
+    pub set_depth_m: f64,
     pub traction: TractionControl,
     // Numerics and options.
     pub h: f64,
@@ -343,6 +345,7 @@ impl Model {
             time_limit_s: c.time_limit_factor * cycle_total_time,
             nominal_time_s: cycle_total_time,
             p_gain: s.controller.p_gain,
+            set_depth_m: imp.set_depth_m,
             traction: TractionControl {
                 slip_limit_front: s.controller.slip_limit_front,
                 slip_limit_rear: s.controller.slip_limit_rear,
@@ -366,6 +369,16 @@ impl Model {
             second_pass_rear: s.options.second_pass == SecondPass::RearWheel,
             continuous_pitch_arms: s.options.pitch_moment_arms == PitchMomentArms::Continuous,
         }
+    }
+
+    /// Moves every tine row to a new set depth (the calibration's knob, MODEL §12 D24).
+    pub fn set_tine_depth(&mut self, depth_m: f64) {
+        let shift = self.set_depth_m - depth_m;
+        for row in &mut self.rows[..self.row_count] {
+            row.tip.z += shift;
+            row.top.z += shift;
+        }
+        self.set_depth_m = depth_m;
     }
 
     /// Grid index written last before the run starts (`index_init`, MODEL §6.1), 0-based, for a

@@ -20,8 +20,12 @@ pub const MODEL_VERSION: &str = concat!(
 const PROGRESS_EVERY: u64 = 1000;
 /// Success threshold on the target speed (MODEL §11.3).
 const TARGET_FRACTION: f64 = 0.98;
-/// A run that never exceeds this fraction of the target speed "did not move".
-const DID_NOT_MOVE_FRACTION: f64 = 0.1;
+/// A run that never leaves the low-speed slip blend of MODEL §5 (below ≈ 2 km/h the "slip" the
+/// traction control sees is a velocity difference, and a spinning wheel holds the robot at a
+/// crawl) "did not move"; for targets below 4 km/h the bound is half the target.
+fn did_not_move_speed(m: &Model) -> f64 {
+    m.slip_blend_robot.min(0.5 * m.cycle.speed)
+}
 
 /// A progress report.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -175,6 +179,11 @@ pub struct EarlyStop {
     pub at_deceleration: bool,
     /// After this many seconds of the constant-speed section (enough to average the tine depth).
     pub after_constant_s: Option<f64>,
+    /// When the target can no longer be reached: in the constant-speed section, the speed
+    /// extrapolated linearly from its rise over the last 5 s (1-s means) to the end of the
+    /// distance stays below 98 % of the target. A plateau below the target is thus cut after
+    /// about 6 s instead of running the remaining distance.
+    pub when_out_of_reach: bool,
 }
 
 /// What a search run tells: whether and when the target was reached, and the constant-speed
@@ -255,6 +264,11 @@ fn run_loop(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<T
     let mut averages = Averages::default();
     let mut time_to_target: Option<f64> = None;
     let mut peak_speed: Option<f64> = None;
+    // Out-of-reach detection: 1-s means of the speed in the constant-speed section.
+    let steps_per_second = (1.0 / h).round().max(1.0) as u64;
+    let mut second_sum = 0.0;
+    let mut second_means = SecondMeans::default();
+    let mut out_of_reach = false;
     // Stall detection.
     let mut progress_x = y[ix::X];
     let mut progress_t = 0.0;
@@ -288,6 +302,14 @@ fn run_loop(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<T
                 constant_started |= d.reference >= v_max;
                 if constant_started && !cycle.main.triggered() {
                     averages.add(m, &y, &d);
+                    if stop.when_out_of_reach && time_to_target.is_none() {
+                        second_sum += y[ix::VX];
+                        if (averages.n as u64).is_multiple_of(steps_per_second) {
+                            second_means.push(second_sum / steps_per_second as f64);
+                            second_sum = 0.0;
+                            out_of_reach = second_means.beyond_reach(m, y[ix::MAIN_DISTANCE]);
+                        }
+                    }
                 }
             }
             let t_mc = cycle.main_start(&m.cycle).unwrap_or(t);
@@ -315,12 +337,13 @@ fn run_loop(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<T
         if (stop.at_target && time_to_target.is_some())
             || (stop.at_deceleration && cycle.main.triggered())
             || stop.after_constant_s.is_some_and(|s| averages.n * h >= s)
+            || out_of_reach
         {
             break End::Early;
         }
-        // A robot that stays below a tenth of the target long into the main cycle is not going.
+        // A robot that stays at a crawl long into the main cycle is not going.
         if cycle.main_start(&m.cycle).is_some_and(|t_mc| t - t_mc > m.stall_timeout_s)
-            && peak_speed.unwrap_or(0.0) < DID_NOT_MOVE_FRACTION * v_max
+            && peak_speed.unwrap_or(0.0) < did_not_move_speed(m)
         {
             break End::Stalled;
         }
@@ -408,6 +431,33 @@ fn evaluate(m: &Model, trace: Trace) -> Outcome {
     outcome
 }
 
+/// The last six 1-s mean speeds of the constant-speed section.
+#[derive(Default)]
+struct SecondMeans {
+    ring: [f64; 6],
+    count: usize,
+}
+
+impl SecondMeans {
+    fn push(&mut self, v: f64) {
+        self.ring[self.count % 6] = v;
+        self.count += 1;
+    }
+
+    /// Whether the speed, extrapolated linearly from its rise over the last 5 s to the end of
+    /// the distance, stays below the success threshold.
+    fn beyond_reach(&self, m: &Model, main_distance: f64) -> bool {
+        if self.count < 6 {
+            return false;
+        }
+        let now = self.ring[(self.count - 1) % 6];
+        let before = self.ring[self.count % 6];
+        let rise_per_s = ((now - before) / 5.0).max(0.0);
+        let remaining_s = (m.cycle.distance_m - main_distance).max(0.0) / now.max(0.01);
+        now + rise_per_s * remaining_s < TARGET_FRACTION * m.cycle.speed
+    }
+}
+
 /// Success or the failure reason of a run (MODEL §11.3).
 fn classify(m: &Model, trace: &Trace) -> (Option<FailureReason>, Option<String>) {
     let v_max = m.cycle.speed;
@@ -448,7 +498,7 @@ fn classify(m: &Model, trace: &Trace) -> (Option<FailureReason>, Option<String>)
             let moved = trace.y[ix::MAIN_DISTANCE];
             // Creeping at a few per cent of the target (a wheel spinning in its own hole) counts as
             // not moving, as the study reports it.
-            if moved < 1.0 || trace.peak_speed.unwrap_or(0.0) < DID_NOT_MOVE_FRACTION * v_max {
+            if moved < 1.0 || trace.peak_speed.unwrap_or(0.0) < did_not_move_speed(m) {
                 let why = if trace.end == End::Stalled {
                     format!("no progress for {} s", m.stall_timeout_s)
                 } else {

@@ -1,0 +1,244 @@
+//! The study's two calibrations (MODEL §11.3, §12 A3 and D24/A4): the set tine depth that gives
+//! a requested *actual* average depth, and the lowest P gain with which a run succeeds.
+//!
+//! Both are searches over short runs: a depth probe stops after a stretch of constant speed, a
+//! gain probe as soon as the target is reached, when the deceleration begins, or once the target
+//! is out of reach (see [`EarlyStop`]). One [`Model`] is prepared and re-used for every probe.
+
+use serde::{Deserialize, Serialize};
+
+use super::model::Model;
+use super::outcome::{FailureReason, Outcome};
+use super::run::{self, EarlyStop, Observer, Probe, SimError};
+use super::scenario::Scenario;
+
+/// The gain ladder of the upward search (MODEL §11.3), the last one being the highest gain tried.
+pub const GAIN_LADDER: [f64; 9] = [1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0, 30.0];
+/// Where the gain search starts on the ladder.
+const DEFAULT_START_GAIN: f64 = 10.0;
+/// The bisection stops when the highest failing and the lowest succeeding gain are within 10 %.
+const GAIN_RESOLUTION: f64 = 1.1;
+/// The calibrated actual depth must lie this close to the target.
+pub const DEPTH_TOLERANCE_M: f64 = 0.002;
+/// Depth iterations aim this close, so the final full run lands well inside the tolerance.
+const DEPTH_AIM_M: f64 = 0.0005;
+const MAX_DEPTH_ITERATIONS: u32 = 6;
+/// Constant-speed stretch averaged by a depth probe.
+const DEPTH_WINDOW_S: f64 = 8.0;
+/// Typical sinkage of robot and harrow at the tines: first guess of actual − set depth.
+const FIRST_DEPTH_OFFSET_M: f64 = 0.032;
+
+/// How the P gain of a run is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum GainChoice {
+    /// The lowest gain with which the run succeeds (written `"auto"`).
+    Auto(AutoMarker),
+    Fixed(f64),
+}
+
+/// The literal `"auto"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AutoMarker {
+    Auto,
+}
+
+impl GainChoice {
+    pub const AUTO: GainChoice = GainChoice::Auto(AutoMarker::Auto);
+}
+
+/// How the tine depth of a run is chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DepthChoice {
+    /// Use the scenario's set depth as it is.
+    Set,
+    /// Find the set depth whose actual average depth over the constant-speed section is this.
+    Target(f64),
+}
+
+/// Runs and simulated time a calibration spent.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Effort {
+    pub runs: u32,
+    pub simulated_s: f64,
+}
+
+impl Effort {
+    fn add(&mut self, simulated_s: f64) {
+        self.runs += 1;
+        self.simulated_s += simulated_s;
+    }
+}
+
+/// Result of the depth calibration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DepthCalibration {
+    pub target_depth_m: f64,
+    pub set_depth_m: f64,
+    /// Actual depth of the last probe (mean of the two rows over the constant-speed stretch).
+    pub probed_depth_m: f64,
+    pub converged: bool,
+}
+
+/// Result of the gain search.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GainSearch {
+    /// The lowest succeeding gain, or the highest gain tried when none succeeds.
+    pub p_gain: f64,
+    pub succeeded: bool,
+    /// Why the run fails at every gain.
+    pub failure_reason: Option<FailureReason>,
+}
+
+/// A calibrated run: the scenario as run, its outcome and what the calibration found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibrated {
+    pub scenario: Scenario,
+    pub outcome: Outcome,
+    pub depth: Option<DepthCalibration>,
+    pub gain: Option<GainSearch>,
+    pub effort: Effort,
+}
+
+/// Finds the set depth whose probe depth is within [`DEPTH_AIM_M`] of `target_m` (secant steps on
+/// set depth → actual depth, which is close to a unit-slope line).
+fn calibrate_depth(m: &mut Model, target_m: f64, first_guess: f64, effort: &mut Effort, observer: &mut dyn Observer) -> Result<DepthCalibration, SimError> {
+    let stop = EarlyStop { after_constant_s: Some(DEPTH_WINDOW_S), ..Default::default() };
+    let mut set = first_guess;
+    let mut previous: Option<(f64, f64)> = None;
+    let mut probed = f64::NAN;
+    for _ in 0..MAX_DEPTH_ITERATIONS {
+        m.set_tine_depth(set);
+        let p = run::probe_model(m, stop, observer)?;
+        effort.add(p.simulated_time_s);
+        let Some(c) = p.constant_speed else {
+            // No constant-speed section (the robot never got going): nothing to calibrate on.
+            return Ok(DepthCalibration { target_depth_m: target_m, set_depth_m: set, probed_depth_m: f64::NAN, converged: false });
+        };
+        probed = c.tine_depth_m;
+        let error = target_m - probed;
+        if error.abs() <= DEPTH_AIM_M {
+            return Ok(DepthCalibration { target_depth_m: target_m, set_depth_m: set, probed_depth_m: probed, converged: true });
+        }
+        let slope = match previous {
+            Some((set0, probed0)) if (set - set0).abs() > 1e-6 => ((probed - probed0) / (set - set0)).clamp(0.5, 1.5),
+            _ => 1.0,
+        };
+        previous = Some((set, probed));
+        set += error / slope;
+    }
+    Ok(DepthCalibration { target_depth_m: target_m, set_depth_m: m.set_depth_m, probed_depth_m: probed, converged: (target_m - probed).abs() <= DEPTH_TOLERANCE_M })
+}
+
+/// A gain probe: does the run reach 98 % of the target before the deceleration?
+fn gain_probe(m: &mut Model, p_gain: f64, effort: &mut Effort, observer: &mut dyn Observer) -> Result<Probe, SimError> {
+    m.p_gain = p_gain;
+    let stop = EarlyStop { at_target: true, at_deceleration: true, when_out_of_reach: true, ..Default::default() };
+    let p = run::probe_model(m, stop, observer)?;
+    effort.add(p.simulated_time_s);
+    Ok(p)
+}
+
+/// The lowest gain of the ladder that succeeds, refined by bisection to 10 % (MODEL §11.3).
+///
+/// The study searched upwards from a low gain. Success grows with the gain (a larger gain only
+/// shrinks the steady-state speed error), so the same lowest gain is found faster by starting
+/// at `start`, walking the ladder down while the runs succeed or up while they fail, and then
+/// bisecting between the highest failing and the lowest succeeding gain.
+fn search_gain(m: &mut Model, start: f64, effort: &mut Effort, observer: &mut dyn Observer) -> Result<GainSearch, SimError> {
+    let mut reached = |m: &mut Model, g: f64, effort: &mut Effort| -> Result<(bool, Option<FailureReason>), SimError> {
+        let p = gain_probe(m, g, effort, observer)?;
+        Ok((p.time_to_target_s.is_some(), p.failure_reason))
+    };
+    let start_index = GAIN_LADDER.iter().position(|&g| g >= start).unwrap_or(GAIN_LADDER.len() - 1);
+    let (ok, reason) = reached(m, GAIN_LADDER[start_index], effort)?;
+    // Bracket (highest failing, lowest succeeding) on the ladder.
+    let (mut lo, mut hi) = if ok {
+        let mut hi = start_index;
+        while hi > 0 && reached(m, GAIN_LADDER[hi - 1], effort)?.0 {
+            hi -= 1;
+        }
+        if hi == 0 {
+            return Ok(GainSearch { p_gain: GAIN_LADDER[0], succeeded: true, failure_reason: None });
+        }
+        (GAIN_LADDER[hi - 1], GAIN_LADDER[hi])
+    } else {
+        let mut last_reason = reason;
+        let mut found = None;
+        // A robot that cannot get going at one gain does not at a higher one either.
+        if reason != Some(FailureReason::DidNotMove) {
+            for i in start_index + 1..GAIN_LADDER.len() {
+                let (ok, reason) = reached(m, GAIN_LADDER[i], effort)?;
+                if ok {
+                    found = Some(i);
+                    break;
+                }
+                last_reason = reason;
+            }
+        }
+        match found {
+            Some(i) => (GAIN_LADDER[i - 1], GAIN_LADDER[i]),
+            None => {
+                return Ok(GainSearch { p_gain: GAIN_LADDER[GAIN_LADDER.len() - 1], succeeded: false, failure_reason: last_reason });
+            }
+        }
+    };
+    while hi / lo > GAIN_RESOLUTION {
+        let mid = (lo * hi).sqrt();
+        if reached(m, mid, effort)?.0 { hi = mid } else { lo = mid }
+    }
+    Ok(GainSearch { p_gain: hi, succeeded: true, failure_reason: None })
+}
+
+/// Calibrates depth and/or gain as asked, then runs the scenario in full.
+///
+/// With both calibrations, the depth is calibrated at the scenario's gain, the gain searched at
+/// that depth, and the full run's actual depth checked; if the gain moved it out of the
+/// tolerance, the depth is corrected and the gain searched once more.
+pub fn calibrate(scenario: &Scenario, depth: DepthChoice, gain: GainChoice, observer: &mut dyn Observer) -> Result<Calibrated, SimError> {
+    scenario.validate()?;
+    let mut m = Model::new(scenario);
+    let mut effort = Effort::default();
+    let mut depth_result = None;
+    let mut gain_result = None;
+    if let GainChoice::Fixed(g) = gain {
+        m.p_gain = g;
+    }
+    let mut guess = match depth {
+        DepthChoice::Target(t) => t - FIRST_DEPTH_OFFSET_M,
+        DepthChoice::Set => m.set_depth_m,
+    };
+    let mut outcome = None;
+    for _round in 0..2 {
+        if let DepthChoice::Target(t) = depth {
+            let d = calibrate_depth(&mut m, t, guess, &mut effort, observer)?;
+            m.set_tine_depth(d.set_depth_m);
+            depth_result = Some(d);
+        }
+        if gain == GainChoice::AUTO {
+            let start = gain_result.map_or(DEFAULT_START_GAIN, |g: GainSearch| g.p_gain);
+            let g = search_gain(&mut m, start, &mut effort, observer)?;
+            m.p_gain = g.p_gain;
+            gain_result = Some(g);
+        }
+        let o = run::run_model(&m, observer)?;
+        effort.add(o.simulated_time_s);
+        let off_target = match (depth, &o.constant_speed) {
+            (DepthChoice::Target(t), Some(c)) if o.success => {
+                let error = t - c.tine_depth_m;
+                guess = m.set_depth_m + error;
+                error.abs() > DEPTH_TOLERANCE_M - DEPTH_AIM_M
+            }
+            _ => false,
+        };
+        outcome = Some(o);
+        if !off_target {
+            break;
+        }
+    }
+    let mut scenario = scenario.clone();
+    scenario.implement.set_depth_m = m.set_depth_m;
+    scenario.controller.p_gain = m.p_gain;
+    Ok(Calibrated { scenario, outcome: outcome.expect("at least one round"), depth: depth_result, gain: gain_result, effort })
+}
