@@ -29,6 +29,29 @@ enum Command {
     Wheel(WheelArgs),
     /// List the built-in presets (robots, soils, implements, cycles, whole scenarios).
     Presets(PresetsArgs),
+    /// Run a study: the paper's 120 calibrated cases, or a grid of your own.
+    Study(StudyArgs),
+}
+
+#[derive(Args)]
+struct StudyArgs {
+    /// The paper's study: 5 robots × 2 soils × 5/10/15 cm × 4/6/8/10 km/h, each case calibrated
+    /// to its actual depth with its own lowest succeeding gain.
+    #[arg(long, conflicts_with = "grid")]
+    paper: bool,
+    /// A study file (JSON): a grid {"robots", "soils", "target_depths_m" or "set_depths_m",
+    /// "speeds_kmh", "overrides", "p_gain"} or {"cases": [{"scenario", "target_depth_m", "p_gain"}]}.
+    #[arg(long)]
+    grid: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print one JSON object instead of the report.
+    #[arg(long)]
+    json: bool,
+    /// Also write the report as Markdown to this file.
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -142,6 +165,7 @@ pub fn main() -> ExitCode {
         Command::Run(a) => run(a),
         Command::Wheel(a) => wheel(a),
         Command::Presets(a) => list_presets(a),
+        Command::Study(a) => study(a),
     };
     match result {
         Ok(code) => code,
@@ -588,5 +612,92 @@ fn list_presets(a: PresetsArgs) -> Result<ExitCode, Failure> {
         presets::SCENARIOS.join(", ")
     );
     println!("`tilth presets --json` prints every field.");
+    Ok(ExitCode::SUCCESS)
+}
+
+fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
+    use crate::study::{self, paper, report};
+    let spec = match (&a.grid, a.paper) {
+        (Some(path), false) => serde_json::from_value::<study::StudySpec>(read_json(path)?)
+            .map_err(|e| Failure(format!("{}: not a study (a grid or a case list): {e}", path.display()), 2))?,
+        (None, true) => paper::study(),
+        _ => return Err(Failure("give --paper or --grid FILE".into(), 2)),
+    };
+    if a.threads == Some(0) {
+        return Err(Failure("--threads: must be at least 1".into(), 2));
+    }
+    let cases = study::expand(&spec).map_err(|e| Failure(e.to_string(), 2))?;
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let started = Instant::now();
+    let progress = |p: study::StudyProgress| eprint!("\r{}/{} cases ({:.0} s)", p.done, p.total, started.elapsed().as_secs_f64());
+    let results = study::run(&cases, a.threads, &progress, &cancel).map_err(|e| Failure(e.to_string(), 1))?;
+    let wall = started.elapsed().as_secs_f64();
+    eprintln!();
+    let simulated: f64 = results.iter().map(|c| c.calibration.simulated_s).sum();
+    let matrices = report::matrices(&results);
+    let statistics = report::statistics(&results);
+    let trends = report::trends(&results);
+    let ranges = report::ranges(&results);
+    let published = a.paper.then(paper::published);
+    let comparison = published.as_ref().map(|p| paper::compare(p, &results));
+    let differences = published.as_ref().map(|p| paper::matrix_differences(p, &results));
+
+    let mut md = String::from("# tilth study\n");
+    md.push_str(&format!(
+        "\n{} cases in {wall:.1} s wall on {} thread(s); {simulated:.0} simulated s in all (calibration included), {:.0} simulated s per wall s.\n",
+        results.len(),
+        a.threads.unwrap_or_else(rayon::current_num_threads),
+        simulated / wall
+    ));
+    md.push_str("\n## Success matrices\n");
+    md.push_str(&report::matrices_markdown(&matrices));
+    md.push_str("\n## Wh/km over the successful cases\n");
+    md.push_str(&report::statistics_markdown(&statistics));
+    md.push_str("\n## Trends\n");
+    md.push_str(&report::trends_markdown(&trends));
+    md.push_str("\n## kWh/ha and hectares per charge\n");
+    md.push_str(&report::ranges_markdown(&ranges));
+    if let (Some(p), Some(rows)) = (&published, &comparison) {
+        md.push_str(&format!("\n## Comparison with the paper\n\nSource: {}.\n", p.source));
+        md.push_str(&paper::comparison_markdown(rows));
+        if let Some(d) = &differences {
+            md.push_str("\nCells whose success differs from the paper's matrix:\n\n");
+            if d.is_empty() {
+                md.push_str("none\n");
+            }
+            for c in d {
+                md.push_str(&format!(
+                    "- {} on {}, {:.0} cm, {} km/h: paper {}, tilth {}{}\n",
+                    c.robot,
+                    c.soil,
+                    100.0 * c.depth_m,
+                    c.speed_kmh,
+                    if c.published_success { "success" } else { "failure" },
+                    if c.tilth_success { "success" } else { "failure" },
+                    c.known.as_ref().map_or(String::new(), |k| format!(" — known difference: {k}"))
+                ));
+            }
+        }
+    }
+    if let Some(path) = &a.out {
+        std::fs::write(path, &md).map_err(|e| Failure(format!("{}: {e}", path.display()), 1))?;
+    }
+    if a.json {
+        let out = json!({
+            "cases": results,
+            "matrices": matrices,
+            "statistics": statistics,
+            "trends": trends,
+            "ranges": ranges,
+            "comparison": comparison,
+            "matrix_differences": differences,
+            "simulated_s": simulated,
+            "wall_time_s": wall,
+            "model_version": sim::MODEL_VERSION,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        print!("{md}");
+    }
     Ok(ExitCode::SUCCESS)
 }

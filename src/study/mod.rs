@@ -1,0 +1,246 @@
+//! Studies: many calibrated cases run in parallel, and what they show together — the success
+//! matrices, Wh/km statistics, trends and, for the paper's study, the comparison with its
+//! published figures.
+//!
+//! This layer sits on the pure core (`sim`): it adds parallelism (a rayon pool), progress and
+//! cancellation across cases; no I/O.
+
+pub mod paper;
+pub mod report;
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::sim::calibrate::{self, DepthChoice, Effort, GainChoice};
+use crate::sim::scenario::{FieldError, Scenario, ScenarioError};
+use crate::sim::{Flow, Outcome, Progress, SimError, spec};
+
+/// A study as a user writes it: a grid, or an explicit list of cases.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum StudySpec {
+    Grid(Grid),
+    Cases(CaseList),
+}
+
+/// Robots × soils × target depths × speeds, with overrides applied to every case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Grid {
+    pub robots: Vec<String>,
+    pub soils: Vec<String>,
+    /// Actual average tine depths to calibrate for; `set_depths_m` uses set depths instead.
+    #[serde(default)]
+    pub target_depths_m: Vec<f64>,
+    #[serde(default)]
+    pub set_depths_m: Vec<f64>,
+    pub speeds_kmh: Vec<f64>,
+    /// A scenario spec merged into every case (e.g. `{"controller": {"awd_rear_bias": 1.4}}`).
+    #[serde(default)]
+    pub overrides: Option<Value>,
+    /// `"auto"` (default) or a fixed gain.
+    #[serde(default = "auto")]
+    pub p_gain: GainChoice,
+}
+
+fn auto() -> GainChoice {
+    GainChoice::AUTO
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseList {
+    pub cases: Vec<CaseInput>,
+}
+
+/// One explicit case: a scenario spec and, optionally, the actual depth to calibrate for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseInput {
+    pub scenario: Value,
+    #[serde(default)]
+    pub target_depth_m: Option<f64>,
+    #[serde(default = "auto")]
+    pub p_gain: GainChoice,
+}
+
+/// A resolved, validated case ready to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    /// The robot's and soil's preset names ("custom" for a robot or soil given in full).
+    pub robot: String,
+    pub soil: String,
+    pub target_depth_m: Option<f64>,
+    pub scenario: Scenario,
+    pub p_gain: GainChoice,
+}
+
+/// The result of one case, flat: labels, calibration and every outcome field.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CaseResult {
+    pub robot: String,
+    pub soil: String,
+    pub target_depth_m: Option<f64>,
+    pub speed_kmh: f64,
+    pub set_depth_m: f64,
+    pub calibration: Effort,
+    pub wall_time_s: f64,
+    #[serde(flatten)]
+    pub outcome: Outcome,
+}
+
+/// Why a study did not produce results.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StudyError {
+    #[error(transparent)]
+    Invalid(#[from] ScenarioError),
+    #[error("the study was cancelled")]
+    Cancelled,
+}
+
+fn part_name(spec: &Value, part: &str) -> String {
+    match spec.get(part) {
+        Some(Value::String(s)) => s.clone(),
+        Some(Value::Object(o)) => o.get("preset").and_then(Value::as_str).unwrap_or("custom").to_owned(),
+        _ => "custom".to_owned(),
+    }
+}
+
+fn prefixed(e: ScenarioError, prefix: &str) -> ScenarioError {
+    ScenarioError { errors: e.errors.into_iter().map(|f| FieldError::new(format!("{prefix}.{}", f.field), f.reason)).collect() }
+}
+
+/// Expands and validates a study spec into its cases; every error names the case.
+pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
+    let mut cases = Vec::new();
+    let mut errors = Vec::new();
+    match study {
+        StudySpec::Grid(g) => {
+            let depths: Vec<(Option<f64>, Option<f64>)> = match (g.target_depths_m.is_empty(), g.set_depths_m.is_empty()) {
+                (false, true) => g.target_depths_m.iter().map(|&d| (Some(d), None)).collect(),
+                (true, false) => g.set_depths_m.iter().map(|&d| (None, Some(d))).collect(),
+                _ => return Err(FieldError::new("target_depths_m", "give exactly one of target_depths_m and set_depths_m, with at least one depth").into()),
+            };
+            for (field, n) in [("robots", g.robots.len()), ("soils", g.soils.len()), ("speeds_kmh", g.speeds_kmh.len())] {
+                if n == 0 {
+                    errors.push(FieldError::new(field, "must list at least one value"));
+                }
+            }
+            for (i, (target, _)) in depths.iter().enumerate() {
+                if let Some(t) = target {
+                    if !(t.is_finite() && (0.0..=0.4).contains(t)) {
+                        errors.push(FieldError::new(format!("target_depths_m[{i}]"), format!("must be between 0 and 0.4 m, got {t}")));
+                    }
+                }
+            }
+            if !errors.is_empty() {
+                return Err(ScenarioError { errors });
+            }
+            for robot in &g.robots {
+                for soil in &g.soils {
+                    for (target, set) in &depths {
+                        for speed in &g.speeds_kmh {
+                            let mut v = g.overrides.clone().unwrap_or_else(|| Value::Object(Default::default()));
+                            if !v.is_object() {
+                                return Err(FieldError::new("overrides", "must be a scenario object").into());
+                            }
+                            let mut own = serde_json::json!({"robot": robot, "soil": soil, "cycle": {"speed_kmh": speed}, "numerics": {"series_interval_s": null}});
+                            if let Some(set) = set {
+                                own["implement"] = serde_json::json!({"set_depth_m": set});
+                            }
+                            spec::merge(&mut v, &own);
+                            let label = format!("case {robot}/{soil}/{}/{speed} km/h", target.or(*set).unwrap_or(f64::NAN));
+                            match spec::resolve(&v) {
+                                Ok(scenario) => cases.push(Case { robot: robot.clone(), soil: soil.clone(), target_depth_m: *target, scenario, p_gain: g.p_gain }),
+                                Err(e) => errors.extend(prefixed(e, &label).errors),
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        StudySpec::Cases(list) => {
+            for (i, c) in list.cases.iter().enumerate() {
+                match spec::resolve(&c.scenario) {
+                    Ok(scenario) => cases.push(Case {
+                        robot: part_name(&c.scenario, "robot"),
+                        soil: part_name(&c.scenario, "soil"),
+                        target_depth_m: c.target_depth_m,
+                        scenario,
+                        p_gain: c.p_gain,
+                    }),
+                    Err(e) => errors.extend(prefixed(e, &format!("cases[{i}].scenario")).errors),
+                }
+            }
+        }
+    }
+    if errors.is_empty() { Ok(cases) } else { Err(ScenarioError { errors }) }
+}
+
+/// Progress of a study: cases finished out of all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StudyProgress {
+    pub done: usize,
+    pub total: usize,
+}
+
+/// Runs one case: calibrate as asked, then the full run.
+pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError> {
+    let started = std::time::Instant::now();
+    let mut observer = |_: Progress| if cancel.load(Ordering::Relaxed) { Flow::Cancel } else { Flow::Continue };
+    let depth = case.target_depth_m.map_or(DepthChoice::Set, DepthChoice::Target);
+    let mut scenario = case.scenario.clone();
+    if let GainChoice::Fixed(g) = case.p_gain {
+        scenario.controller.p_gain = g;
+    }
+    let c = calibrate::calibrate(&scenario, depth, case.p_gain, &mut observer)?;
+    Ok(CaseResult {
+        robot: case.robot.clone(),
+        soil: case.soil.clone(),
+        target_depth_m: case.target_depth_m,
+        speed_kmh: c.scenario.cycle.speed_kmh,
+        set_depth_m: c.scenario.implement.set_depth_m,
+        calibration: c.effort,
+        wall_time_s: started.elapsed().as_secs_f64(),
+        outcome: Outcome { series: None, ..c.outcome },
+    })
+}
+
+/// Runs the cases on a rayon pool of `threads` threads (all cores when `None`), slowest first
+/// for a short tail; results come back in the cases' order. `progress` hears of each finished
+/// case; setting `cancel` stops every running case.
+pub fn run(cases: &[Case], threads: Option<usize>, progress: &(dyn Fn(StudyProgress) + Sync), cancel: &AtomicBool) -> Result<Vec<CaseResult>, StudyError> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n.max(1));
+    }
+    let pool = builder.build().expect("a thread pool can be built");
+    // Low target speeds mean long cycles: start those first.
+    let mut order: Vec<usize> = (0..cases.len()).collect();
+    order.sort_by(|&a, &b| cases[a].scenario.cycle.speed_kmh.total_cmp(&cases[b].scenario.cycle.speed_kmh));
+    let done = AtomicUsize::new(0);
+    let total = cases.len();
+    let results: Vec<(usize, Result<CaseResult, SimError>)> = pool.install(|| {
+        order
+            .par_iter()
+            .map(|&i| {
+                let r = run_case(&cases[i], cancel);
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                progress(StudyProgress { done: n, total });
+                (i, r)
+            })
+            .collect()
+    });
+    let mut out: Vec<Option<CaseResult>> = vec![None; total];
+    for (i, r) in results {
+        match r {
+            Ok(r) => out[i] = Some(r),
+            Err(SimError::Cancelled) => return Err(StudyError::Cancelled),
+            Err(SimError::Invalid(e)) => return Err(StudyError::Invalid(e)),
+        }
+    }
+    Ok(out.into_iter().map(|r| r.expect("every case ran")).collect())
+}

@@ -1,0 +1,319 @@
+//! What a set of case results shows together: success matrices, Wh/km statistics, trends and
+//! ranges.
+
+use serde::{Deserialize, Serialize};
+
+use super::CaseResult;
+use crate::sim::FailureReason;
+
+/// One cell of a success matrix.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    pub success: bool,
+    pub wh_per_km: Option<f64>,
+    pub failure_reason: Option<FailureReason>,
+    pub p_gain: f64,
+}
+
+/// Success matrix of one robot on one soil: rows = depths, columns = speeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Matrix {
+    pub robot: String,
+    pub soil: String,
+    pub depths_m: Vec<f64>,
+    pub speeds_kmh: Vec<f64>,
+    /// `cells[row][column]`; `None` where the study has no such case.
+    pub cells: Vec<Vec<Option<Cell>>>,
+}
+
+/// Box-plot statistics of Wh/km over the successful cases of one robot on one soil.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BoxStats {
+    pub robot: String,
+    pub soil: String,
+    pub cases: usize,
+    pub min: f64,
+    /// Quartiles by linear interpolation between order statistics.
+    pub q1: f64,
+    pub median: f64,
+    pub q3: f64,
+    pub mean: f64,
+    pub max: f64,
+}
+
+/// An average change of Wh/km between two values of one factor, over the pairs of cases that
+/// differ only in that factor and both succeed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Trend {
+    pub factor: String,
+    /// Soil the average is over (`None`: both soils).
+    pub soil: Option<String>,
+    pub from: f64,
+    pub to: f64,
+    pub percent: Option<f64>,
+    pub pairs: usize,
+}
+
+/// kWh/ha and hectares-per-charge ranges over the successful cases of a soil.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Range {
+    pub soil: String,
+    pub kwh_per_ha_min: f64,
+    pub kwh_per_ha_max: f64,
+    pub ha_per_charge_min: f64,
+    pub ha_per_charge_max: f64,
+}
+
+/// The depth a case stands for in the matrices: its target depth, else its set depth.
+pub fn depth_of(c: &CaseResult) -> f64 {
+    c.target_depth_m.unwrap_or(c.set_depth_m)
+}
+
+fn unique_sorted(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(f64::total_cmp);
+    v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    v
+}
+
+fn unique_names<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for n in names {
+        if !out.iter().any(|o| o == n) {
+            out.push(n.to_owned());
+        }
+    }
+    out
+}
+
+fn same(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-9
+}
+
+/// Successful Wh/km of the case with these labels, if any.
+pub fn wh_per_km(results: &[CaseResult], robot: &str, soil: &str, depth: f64, speed: f64) -> Option<f64> {
+    find(results, robot, soil, depth, speed).filter(|c| c.outcome.success).and_then(|c| c.outcome.wh_per_km)
+}
+
+pub fn find<'a>(results: &'a [CaseResult], robot: &str, soil: &str, depth: f64, speed: f64) -> Option<&'a CaseResult> {
+    results.iter().find(|c| c.robot == robot && c.soil == soil && same(depth_of(c), depth) && same(c.speed_kmh, speed))
+}
+
+pub fn matrices(results: &[CaseResult]) -> Vec<Matrix> {
+    let depths = unique_sorted(results.iter().map(depth_of).collect());
+    let speeds = unique_sorted(results.iter().map(|c| c.speed_kmh).collect());
+    let mut out = Vec::new();
+    for robot in unique_names(results.iter().map(|c| c.robot.as_str())) {
+        for soil in unique_names(results.iter().map(|c| c.soil.as_str())) {
+            let cells: Vec<Vec<Option<Cell>>> = depths
+                .iter()
+                .map(|&d| {
+                    speeds
+                        .iter()
+                        .map(|&v| {
+                            find(results, &robot, &soil, d, v).map(|c| Cell {
+                                success: c.outcome.success,
+                                wh_per_km: c.outcome.wh_per_km.filter(|_| c.outcome.success),
+                                failure_reason: c.outcome.failure_reason,
+                                p_gain: c.outcome.p_gain,
+                            })
+                        })
+                        .collect()
+                })
+                .collect();
+            if cells.iter().flatten().any(Option::is_some) {
+                out.push(Matrix { robot: robot.clone(), soil: soil.clone(), depths_m: depths.clone(), speeds_kmh: speeds.clone(), cells });
+            }
+        }
+    }
+    out
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let pos = q * (sorted.len() - 1) as f64;
+    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+    sorted[lo] + (pos - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+pub fn statistics(results: &[CaseResult]) -> Vec<BoxStats> {
+    let mut out = Vec::new();
+    for robot in unique_names(results.iter().map(|c| c.robot.as_str())) {
+        for soil in unique_names(results.iter().map(|c| c.soil.as_str())) {
+            let mut v: Vec<f64> = results
+                .iter()
+                .filter(|c| c.robot == robot && c.soil == soil && c.outcome.success)
+                .filter_map(|c| c.outcome.wh_per_km)
+                .collect();
+            if v.is_empty() {
+                continue;
+            }
+            v.sort_by(f64::total_cmp);
+            out.push(BoxStats {
+                robot: robot.clone(),
+                soil: soil.clone(),
+                cases: v.len(),
+                min: v[0],
+                q1: quantile(&v, 0.25),
+                median: quantile(&v, 0.5),
+                q3: quantile(&v, 0.75),
+                mean: v.iter().sum::<f64>() / v.len() as f64,
+                max: v[v.len() - 1],
+            });
+        }
+    }
+    out
+}
+
+/// Mean percentage change over pairs (from, to) that both exist.
+fn mean_change(pairs: impl Iterator<Item = (Option<f64>, Option<f64>)>) -> (Option<f64>, usize) {
+    let changes: Vec<f64> = pairs.filter_map(|(a, b)| Some(100.0 * (b? - a?) / a?)).collect();
+    let n = changes.len();
+    ((n > 0).then(|| changes.iter().sum::<f64>() / n as f64), n)
+}
+
+/// Average change of Wh/km from `from` to `to` of one factor ("depth" or "speed") on a soil.
+pub fn factor_trend(results: &[CaseResult], factor: &str, soil: Option<&str>, from: f64, to: f64) -> Trend {
+    let robots = unique_names(results.iter().map(|c| c.robot.as_str()));
+    let soils: Vec<String> = match soil {
+        Some(s) => vec![s.to_owned()],
+        None => unique_names(results.iter().map(|c| c.soil.as_str())),
+    };
+    let depths = unique_sorted(results.iter().map(depth_of).collect());
+    let speeds = unique_sorted(results.iter().map(|c| c.speed_kmh).collect());
+    let mut pairs = Vec::new();
+    for r in &robots {
+        for s in &soils {
+            match factor {
+                "depth" => {
+                    for &v in &speeds {
+                        pairs.push((wh_per_km(results, r, s, from, v), wh_per_km(results, r, s, to, v)));
+                    }
+                }
+                _ => {
+                    for &d in &depths {
+                        pairs.push((wh_per_km(results, r, s, d, from), wh_per_km(results, r, s, d, to)));
+                    }
+                }
+            }
+        }
+    }
+    let (percent, n) = mean_change(pairs.into_iter());
+    Trend { factor: factor.to_owned(), soil: soil.map(str::to_owned), from, to, percent, pairs: n }
+}
+
+/// Average change from one soil to another over all robot/depth/speed pairs.
+pub fn soil_trend(results: &[CaseResult], from: &str, to: &str) -> (Option<f64>, usize) {
+    let pairs = results
+        .iter()
+        .filter(|c| c.soil == from)
+        .map(|c| (c.outcome.wh_per_km.filter(|_| c.outcome.success), wh_per_km(results, &c.robot, to, depth_of(c), c.speed_kmh)));
+    mean_change(pairs)
+}
+
+/// The depth trends from the shallowest depth, the speed trends from the slowest speed, per soil.
+pub fn trends(results: &[CaseResult]) -> Vec<Trend> {
+    let depths = unique_sorted(results.iter().map(depth_of).collect());
+    let speeds = unique_sorted(results.iter().map(|c| c.speed_kmh).collect());
+    let soils = unique_names(results.iter().map(|c| c.soil.as_str()));
+    let mut out = Vec::new();
+    for s in &soils {
+        for &d in depths.iter().skip(1) {
+            out.push(factor_trend(results, "depth", Some(s), depths[0], d));
+        }
+        for &v in speeds.iter().skip(1) {
+            out.push(factor_trend(results, "speed", Some(s), speeds[0], v));
+        }
+    }
+    out
+}
+
+pub fn ranges(results: &[CaseResult]) -> Vec<Range> {
+    let mut out = Vec::new();
+    for soil in unique_names(results.iter().map(|c| c.soil.as_str())) {
+        let ok: Vec<&CaseResult> = results.iter().filter(|c| c.soil == soil && c.outcome.success).collect();
+        let values = |f: &dyn Fn(&CaseResult) -> Option<f64>| -> Vec<f64> { ok.iter().filter_map(|c| f(c)).collect() };
+        let per_ha = values(&|c| c.outcome.kwh_per_ha);
+        let per_charge = values(&|c| c.outcome.ha_per_charge);
+        if per_ha.is_empty() {
+            continue;
+        }
+        let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        out.push(Range { soil, kwh_per_ha_min: min(&per_ha), kwh_per_ha_max: max(&per_ha), ha_per_charge_min: min(&per_charge), ha_per_charge_max: max(&per_charge) });
+    }
+    out
+}
+
+fn reason_word(r: Option<FailureReason>) -> &'static str {
+    match r {
+        Some(FailureReason::DidNotMove) => "no move",
+        Some(FailureReason::TractionLimited) => "traction",
+        Some(FailureReason::TorqueLimited) => "torque",
+        Some(FailureReason::GainTooLow) => "gain",
+        Some(FailureReason::TimeLimit) => "time",
+        Some(FailureReason::NonFiniteState) => "non-finite",
+        Some(FailureReason::LeftGroundGrid) => "off grid",
+        None => "fail",
+    }
+}
+
+/// The matrices as Markdown tables (cells: Wh/km, or ✗ and the failure reason).
+pub fn matrices_markdown(ms: &[Matrix]) -> String {
+    let mut s = String::new();
+    for m in ms {
+        s.push_str(&format!("\n**{} on {}** (Wh/km; rows: depth, columns: target speed)\n\n| depth |", m.robot, m.soil));
+        for v in &m.speeds_kmh {
+            s.push_str(&format!(" {v} km/h |"));
+        }
+        s.push_str("\n|---|");
+        s.push_str(&"---|".repeat(m.speeds_kmh.len()));
+        s.push('\n');
+        for (d, row) in m.depths_m.iter().zip(&m.cells) {
+            s.push_str(&format!("| {:.0} cm |", 100.0 * d));
+            for cell in row {
+                match cell {
+                    Some(c) if c.success => s.push_str(&format!(" {:.0} |", c.wh_per_km.unwrap_or(f64::NAN))),
+                    Some(c) => s.push_str(&format!(" ✗ {} |", reason_word(c.failure_reason))),
+                    None => s.push_str(" – |"),
+                }
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
+pub fn statistics_markdown(st: &[BoxStats]) -> String {
+    let mut s = String::from("\n| robot | soil | cases | min | q1 | median | q3 | mean | max |\n|---|---|---|---|---|---|---|---|---|\n");
+    for b in st {
+        s.push_str(&format!(
+            "| {} | {} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |\n",
+            b.robot, b.soil, b.cases, b.min, b.q1, b.median, b.q3, b.mean, b.max
+        ));
+    }
+    s
+}
+
+pub fn trends_markdown(t: &[Trend]) -> String {
+    let mut s = String::from("\n| factor | soil | from | to | average change | pairs |\n|---|---|---|---|---|---|\n");
+    for x in t {
+        let unit = |v: f64| if x.factor == "depth" { format!("{:.0} cm", 100.0 * v) } else { format!("{v} km/h") };
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} |\n",
+            x.factor,
+            x.soil.as_deref().unwrap_or("both"),
+            unit(x.from),
+            unit(x.to),
+            x.percent.map_or("–".to_owned(), |p| format!("{p:+.1} %")),
+            x.pairs
+        ));
+    }
+    s
+}
+
+pub fn ranges_markdown(r: &[Range]) -> String {
+    let mut s = String::from("\n| soil | kWh/ha | ha per charge |\n|---|---|---|\n");
+    for x in r {
+        s.push_str(&format!("| {} | {:.2} – {:.2} | {:.2} – {:.2} |\n", x.soil, x.kwh_per_ha_min, x.kwh_per_ha_max, x.ha_per_charge_min, x.ha_per_charge_max));
+    }
+    s
+}
