@@ -221,3 +221,20 @@ fn cancellation_stops_a_run() {
     );
     assert_eq!(calls, 3, "reports once per simulated second");
 }
+
+/// A run resumed from a settled state gives the numbers of a fresh run, for any gain when the
+/// settling commanded nothing.
+#[test]
+fn resuming_a_settled_state_changes_nothing() {
+    use tilth::sim::run::{run_model, run_settled, Settled};
+    let s = scenario("RWD1", "clayey-loam", 0.074, 6.0);
+    let mut m = Model::new(&s);
+    let settled = Settled::new(&m, &mut Unobserved).unwrap().expect("settles");
+    for gain in [3.0, 20.0] {
+        m.p_gain = gain;
+        assert!(settled.fits(&m), "the settling commanded nothing, so it fits every gain");
+        let fresh = run_model(&m, &mut Unobserved).unwrap();
+        let resumed = run_settled(&m, &settled, &mut Unobserved).unwrap();
+        assert_eq!(serde_json::to_string(&fresh).unwrap(), serde_json::to_string(&resumed).unwrap(), "gain {gain}");
+    }
+}

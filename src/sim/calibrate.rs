@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::model::Model;
 use super::outcome::{FailureReason, Outcome};
-use super::run::{self, EarlyStop, Observer, Probe, SimError};
+use super::run::{self, EarlyStop, Observer, Probe, Settled, SimError};
 use super::scenario::Scenario;
 
 /// The gain ladder of the upward search (MODEL §11.3), the last one being the highest gain tried.
@@ -20,9 +20,13 @@ const DEFAULT_START_GAIN: f64 = 10.0;
 const GAIN_RESOLUTION: f64 = 1.1;
 /// The calibrated actual depth must lie this close to the target.
 pub const DEPTH_TOLERANCE_M: f64 = 0.002;
-/// Depth iterations aim this close, so the final full run lands well inside the tolerance.
+/// A full run whose depth is this much inside the tolerance is accepted.
 const DEPTH_AIM_M: f64 = 0.0005;
-const MAX_DEPTH_ITERATIONS: u32 = 6;
+/// Rounds of (depth correction, gain search, full run).
+const MAX_ROUNDS: u32 = 3;
+/// d(actual depth)/d(set depth): slightly above 1, as the deeper tines pull the harrow down
+/// (measured on the paper's cases: 1.02–1.04).
+const DEPTH_SLOPE: f64 = 1.03;
 /// Constant-speed stretch averaged by a depth probe.
 const DEPTH_WINDOW_S: f64 = 8.0;
 /// Typical sinkage of robot and harrow at the tines: first guess of actual − set depth.
@@ -76,8 +80,9 @@ impl Effort {
 pub struct DepthCalibration {
     pub target_depth_m: f64,
     pub set_depth_m: f64,
-    /// Actual depth of the last probe (mean of the two rows over the constant-speed stretch).
+    /// Actual depth of the depth probe (mean of the two rows over the constant-speed stretch).
     pub probed_depth_m: f64,
+    /// Whether the full run's actual depth is within [`DEPTH_TOLERANCE_M`] of the target.
     pub converged: bool,
 }
 
@@ -101,42 +106,37 @@ pub struct Calibrated {
     pub effort: Effort,
 }
 
-/// Finds the set depth whose probe depth is within [`DEPTH_AIM_M`] of `target_m` (secant steps on
-/// set depth → actual depth, which is close to a unit-slope line).
+/// One depth probe at `first_guess` and one corrected step: actual depth grows with set depth
+/// at a slope of about [`DEPTH_SLOPE`], so the step lands close to the target; the full run
+/// that follows checks it.
 fn calibrate_depth(m: &mut Model, target_m: f64, first_guess: f64, effort: &mut Effort, observer: &mut dyn Observer) -> Result<DepthCalibration, SimError> {
     let stop = EarlyStop { after_constant_s: Some(DEPTH_WINDOW_S), ..Default::default() };
-    let mut set = first_guess;
-    let mut previous: Option<(f64, f64)> = None;
-    let mut probed = f64::NAN;
-    for _ in 0..MAX_DEPTH_ITERATIONS {
-        m.set_tine_depth(set);
-        let p = run::probe_model(m, stop, observer)?;
-        effort.add(p.simulated_time_s);
-        let Some(c) = p.constant_speed else {
-            // No constant-speed section (the robot never got going): nothing to calibrate on.
-            return Ok(DepthCalibration { target_depth_m: target_m, set_depth_m: set, probed_depth_m: f64::NAN, converged: false });
-        };
-        probed = c.tine_depth_m;
-        let error = target_m - probed;
-        if error.abs() <= DEPTH_AIM_M {
-            return Ok(DepthCalibration { target_depth_m: target_m, set_depth_m: set, probed_depth_m: probed, converged: true });
-        }
-        let slope = match previous {
-            Some((set0, probed0)) if (set - set0).abs() > 1e-6 => ((probed - probed0) / (set - set0)).clamp(0.5, 1.5),
-            _ => 1.0,
-        };
-        previous = Some((set, probed));
-        set += error / slope;
-    }
-    Ok(DepthCalibration { target_depth_m: target_m, set_depth_m: m.set_depth_m, probed_depth_m: probed, converged: (target_m - probed).abs() <= DEPTH_TOLERANCE_M })
-}
-
-/// A gain probe: does the run reach 98 % of the target before the deceleration?
-fn gain_probe(m: &mut Model, p_gain: f64, effort: &mut Effort, observer: &mut dyn Observer) -> Result<Probe, SimError> {
-    m.p_gain = p_gain;
-    let stop = EarlyStop { at_target: true, at_deceleration: true, when_out_of_reach: true, ..Default::default() };
+    m.set_tine_depth(first_guess);
     let p = run::probe_model(m, stop, observer)?;
     effort.add(p.simulated_time_s);
+    let probed = p.constant_speed.map_or(f64::NAN, |c| c.tine_depth_m);
+    // No constant-speed section (the robot never got going): keep the first guess.
+    let set = if probed.is_finite() { first_guess + (target_m - probed) / DEPTH_SLOPE } else { first_guess };
+    Ok(DepthCalibration { target_depth_m: target_m, set_depth_m: set, probed_depth_m: probed, converged: false })
+}
+
+/// A gain probe: does the run reach 98 % of the target before the deceleration? Resumes the
+/// settled state when it holds for any gain.
+fn gain_probe(m: &mut Model, p_gain: f64, settled: Option<&Settled>, effort: &mut Effort, observer: &mut dyn Observer) -> Result<Probe, SimError> {
+    m.p_gain = p_gain;
+    let stop = EarlyStop { at_target: true, at_deceleration: true, when_out_of_reach: true, ..Default::default() };
+    let p = match settled.filter(|s| s.fits(m)) {
+        Some(s) => {
+            let p = run::probe_settled(m, s, stop, observer)?;
+            effort.add(p.simulated_time_s - m.cycle.settle_s);
+            p
+        }
+        None => {
+            let p = run::probe_model(m, stop, observer)?;
+            effort.add(p.simulated_time_s);
+            p
+        }
+    };
     Ok(p)
 }
 
@@ -146,9 +146,9 @@ fn gain_probe(m: &mut Model, p_gain: f64, effort: &mut Effort, observer: &mut dy
 /// shrinks the steady-state speed error), so the same lowest gain is found faster by starting
 /// at `start`, walking the ladder down while the runs succeed or up while they fail, and then
 /// bisecting between the highest failing and the lowest succeeding gain.
-fn search_gain(m: &mut Model, start: f64, effort: &mut Effort, observer: &mut dyn Observer) -> Result<GainSearch, SimError> {
+fn search_gain(m: &mut Model, start: f64, settled: Option<&Settled>, effort: &mut Effort, observer: &mut dyn Observer) -> Result<GainSearch, SimError> {
     let mut reached = |m: &mut Model, g: f64, effort: &mut Effort| -> Result<(bool, Option<FailureReason>), SimError> {
-        let p = gain_probe(m, g, effort, observer)?;
+        let p = gain_probe(m, g, settled, effort, observer)?;
         Ok((p.time_to_target_s.is_some(), p.failure_reason))
     };
     let start_index = GAIN_LADDER.iter().position(|&g| g >= start).unwrap_or(GAIN_LADDER.len() - 1);
@@ -193,52 +193,66 @@ fn search_gain(m: &mut Model, start: f64, effort: &mut Effort, observer: &mut dy
 
 /// Calibrates depth and/or gain as asked, then runs the scenario in full.
 ///
-/// With both calibrations, the depth is calibrated at the scenario's gain, the gain searched at
-/// that depth, and the full run's actual depth checked; if the gain moved it out of the
-/// tolerance, the depth is corrected and the gain searched once more.
+/// With both calibrations: one depth probe at the scenario's gain gives the offset between set
+/// and actual depth (a near-unit slope, so one corrected step lands within a millimetre or
+/// so); the gain is searched at that depth; the full run's actual depth is the check, and if
+/// the gain moved it out of the tolerance the depth is corrected from that run and the gain
+/// searched again (at most twice). Every gain probe and the full run resume one settled state
+/// per depth (see [`Settled`]).
 pub fn calibrate(scenario: &Scenario, depth: DepthChoice, gain: GainChoice, observer: &mut dyn Observer) -> Result<Calibrated, SimError> {
     scenario.validate()?;
     let mut m = Model::new(scenario);
     let mut effort = Effort::default();
     let mut depth_result = None;
-    let mut gain_result = None;
+    let mut gain_result: Option<GainSearch> = None;
     if let GainChoice::Fixed(g) = gain {
         m.p_gain = g;
     }
-    let mut guess = match depth {
-        DepthChoice::Target(t) => t - FIRST_DEPTH_OFFSET_M,
-        DepthChoice::Set => m.set_depth_m,
-    };
-    let mut outcome = None;
-    for _round in 0..2 {
-        if let DepthChoice::Target(t) = depth {
-            let d = calibrate_depth(&mut m, t, guess, &mut effort, observer)?;
-            m.set_tine_depth(d.set_depth_m);
-            depth_result = Some(d);
+    if let DepthChoice::Target(t) = depth {
+        let d = calibrate_depth(&mut m, t, t - FIRST_DEPTH_OFFSET_M, &mut effort, observer)?;
+        m.set_tine_depth(d.set_depth_m);
+        depth_result = Some(d);
+    }
+    let mut outcome;
+    let mut round = 0;
+    loop {
+        round += 1;
+        let settled = Settled::new(&m, observer)?;
+        if let Some(s) = &settled {
+            effort.add(s.simulated_s(&m));
         }
         if gain == GainChoice::AUTO {
-            let start = gain_result.map_or(DEFAULT_START_GAIN, |g: GainSearch| g.p_gain);
-            let g = search_gain(&mut m, start, &mut effort, observer)?;
+            let start = gain_result.map_or(DEFAULT_START_GAIN, |g| g.p_gain);
+            let g = search_gain(&mut m, start, settled.as_ref(), &mut effort, observer)?;
             m.p_gain = g.p_gain;
             gain_result = Some(g);
         }
-        let o = run::run_model(&m, observer)?;
-        effort.add(o.simulated_time_s);
-        let off_target = match (depth, &o.constant_speed) {
-            (DepthChoice::Target(t), Some(c)) if o.success => {
-                let error = t - c.tine_depth_m;
-                guess = m.set_depth_m + error;
-                error.abs() > DEPTH_TOLERANCE_M - DEPTH_AIM_M
-            }
-            _ => false,
+        let o = match settled.as_ref().filter(|s| s.fits(&m)) {
+            Some(s) => run::run_settled(&m, s, observer)?,
+            None => run::run_model(&m, observer)?,
         };
-        outcome = Some(o);
-        if !off_target {
-            break;
+        effort.add(o.simulated_time_s - settled.as_ref().filter(|s| s.fits(&m)).map_or(0.0, |s| s.simulated_s(&m)));
+        let correction = match (depth, &o.constant_speed) {
+            (DepthChoice::Target(t), Some(c)) if o.success => Some(t - c.tine_depth_m),
+            _ => None,
+        };
+        outcome = o;
+        match correction {
+            Some(error) if error.abs() > DEPTH_TOLERANCE_M - DEPTH_AIM_M && round < MAX_ROUNDS => {
+                let set = m.set_depth_m + error / DEPTH_SLOPE;
+                m.set_tine_depth(set);
+                if let Some(d) = depth_result.as_mut() {
+                    d.set_depth_m = set;
+                }
+            }
+            _ => break,
         }
+    }
+    if let (Some(d), Some(c)) = (depth_result.as_mut(), &outcome.constant_speed) {
+        d.converged = (d.target_depth_m - c.tine_depth_m).abs() <= DEPTH_TOLERANCE_M;
     }
     let mut scenario = scenario.clone();
     scenario.implement.set_depth_m = m.set_depth_m;
     scenario.controller.p_gain = m.p_gain;
-    Ok(Calibrated { scenario, outcome: outcome.expect("at least one round"), depth: depth_result, gain: gain_result, effort })
+    Ok(Calibrated { scenario, outcome, depth: depth_result, gain: gain_result, effort })
 }

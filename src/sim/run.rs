@@ -71,7 +71,7 @@ pub enum SimError {
 }
 
 /// Running means over the constant-speed section.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Averages {
     n: f64,
     sum: ConstantSpeed,
@@ -221,166 +221,269 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
 /// A search run: stops early as `stop` says and reports the target and the averages.
 pub fn probe_model(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<Probe, SimError> {
     let trace = run_loop(m, stop, observer)?;
+    Ok(probe_of(m, stop, trace))
+}
+
+fn probe_of(m: &Model, stop: EarlyStop, trace: Trace) -> Probe {
     let decided = !(trace.end == End::Early && trace.time_to_target.is_none() && !stop.at_deceleration);
     let simulated_time_s = trace.t_last;
     let time_to_target_s = trace.time_to_target;
     let constant_speed = trace.averages.mean();
     let failure_reason = if decided { classify(m, &trace).0 } else { None };
-    Ok(Probe { time_to_target_s, constant_speed, failure_reason, simulated_time_s })
+    Probe { time_to_target_s, constant_speed, failure_reason, simulated_time_s }
 }
 
-fn run_loop(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<Trace, SimError> {
-    let h = m.h;
-    let mut y = engine::initial_state(m);
-    let mut terrain = Terrain::new(
-        m.grid_points,
-        m.grid_resolution,
-        m.virgin,
-        m.multipass,
-        m.initial_exit_index(m.front_wheel.x),
-        m.initial_exit_index(if m.second_pass_rear {
-            m.rear_wheel.x
-        } else {
-            m.front_wheel.x
-        }),
-    );
-    let mut cycle = CycleReference::default();
-    let mut series = m.series_every.map(|every| {
-        let mut s = Series {
-            interval_s: every as f64 * h,
-            ..Default::default()
-        };
-        s.reserve((m.nominal_time_s / h) as usize / every as usize + 2);
-        s
-    });
-    let v_max = m.cycle.speed;
-
+/// The loop's whole state, so that a run can be paused at the end of the settling phase and
+/// resumed from a copy (see [`Settled`]).
+#[derive(Clone)]
+struct Runner {
+    k: u64,
+    y: State,
+    terrain: Terrain,
+    cycle: CycleReference,
+    series: Option<Series>,
     // Main-cycle bookkeeping (MODEL §11.2, 1-based MATLAB indices i ↔ 0-based steps k = i − 1).
-    let mut main_index: Option<u64> = None; // 0-based step of i_mc
-    let mut baseline: Option<(State, f64)> = None; // state at i_mc − 1 and its mechanical energy
-    let mut distance = 0.0; // trapezoid of v_x from i_mc on
-    let mut previous_speed: Option<f64> = None;
-    let mut constant_started = false;
-    let mut averages = Averages::default();
-    let mut time_to_target: Option<f64> = None;
-    let mut peak_speed: Option<f64> = None;
-    // Out-of-reach detection: 1-s means of the speed in the constant-speed section.
-    let steps_per_second = (1.0 / h).round().max(1.0) as u64;
-    let mut second_sum = 0.0;
-    let mut second_means = SecondMeans::default();
-    let mut out_of_reach = false;
-    // Stall detection.
-    let mut progress_x = y[ix::X];
-    let mut progress_t = 0.0;
+    /// 0-based step of i_mc.
+    main_index: Option<u64>,
+    /// State at i_mc − 1 and its mechanical energy.
+    baseline: Option<(State, f64)>,
+    /// Trapezoid of v_x from i_mc on.
+    distance: f64,
+    previous_speed: Option<f64>,
+    constant_started: bool,
+    averages: Averages,
+    time_to_target: Option<f64>,
+    peak_speed: Option<f64>,
+    /// Out-of-reach detection: 1-s means of the speed in the constant-speed section.
+    second_sum: f64,
+    second_means: SecondMeans,
+    out_of_reach: bool,
+    /// Stall detection: last position that counted as progress, and when.
+    progress_x: f64,
+    progress_t: f64,
+    /// Whether every command so far was zero, so that the P gain has not acted yet.
+    gain_free: bool,
+}
 
-    let mut k: u64 = 0;
-    let end = loop {
-        let t = k as f64 * h;
-        let d = match engine::discrete_step(m, t, &y, &mut terrain, &mut cycle) {
-            Ok(d) => d,
-            Err(StepError::OffGrid(e)) => break End::OffGrid(e.to_string()),
-            Err(StepError::Singular) => break End::NonFinite,
-        };
+impl Runner {
+    fn new(m: &Model) -> Self {
+        let y = engine::initial_state(m);
+        let second_pass_x = if m.second_pass_rear { m.rear_wheel.x } else { m.front_wheel.x };
+        Runner {
+            k: 0,
+            y,
+            terrain: Terrain::new(
+                m.grid_points,
+                m.grid_resolution,
+                m.virgin,
+                m.multipass,
+                m.initial_exit_index(m.front_wheel.x),
+                m.initial_exit_index(second_pass_x),
+            ),
+            cycle: CycleReference::default(),
+            series: m.series_every.map(|every| {
+                let mut s = Series { interval_s: every as f64 * m.h, ..Default::default() };
+                s.reserve((m.nominal_time_s / m.h) as usize / every as usize + 2);
+                s
+            }),
+            main_index: None,
+            baseline: None,
+            distance: 0.0,
+            previous_speed: None,
+            constant_started: false,
+            averages: Averages::default(),
+            time_to_target: None,
+            peak_speed: None,
+            second_sum: 0.0,
+            second_means: SecondMeans::default(),
+            out_of_reach: false,
+            progress_x: y[ix::X],
+            progress_t: 0.0,
+            gain_free: true,
+        }
+    }
 
-        // The main cycle: its start index is known once the pre-cycle has ended.
-        if main_index.is_none()
-            && let Some(t_mc) = cycle.main_start(&m.cycle)
-        {
-            main_index = Some(((t_mc / h).round() as u64).saturating_sub(1).max(k));
-        }
-        if let (Some(i_mc), None) = (main_index, &baseline)
-            && k + 1 >= i_mc
-        {
-            baseline = Some((y, engine::mechanical_energy(m, &y)));
-        }
-        if let Some(i_mc) = main_index {
-            if k >= i_mc {
-                if let Some(prev) = previous_speed {
-                    distance += 0.5 * (prev + y[ix::VX]) * h;
-                }
-                previous_speed = Some(y[ix::VX]);
-                constant_started |= d.reference >= v_max;
-                if constant_started && !cycle.main.triggered() {
-                    averages.add(m, &y, &d);
-                    if stop.when_out_of_reach && time_to_target.is_none() {
-                        second_sum += y[ix::VX];
-                        if (averages.n as u64).is_multiple_of(steps_per_second) {
-                            second_means.push(second_sum / steps_per_second as f64);
-                            second_sum = 0.0;
-                            out_of_reach = second_means.beyond_reach(m, y[ix::MAIN_DISTANCE]);
+    /// Runs steps until a stop condition holds, or until step `pause_at` is about to be taken
+    /// (then `Ok(None)`).
+    fn run(&mut self, m: &Model, stop: EarlyStop, pause_at: Option<u64>, observer: &mut dyn Observer) -> Result<Option<End>, SimError> {
+        let h = m.h;
+        let v_max = m.cycle.speed;
+        let steps_per_second = (1.0 / h).round().max(1.0) as u64;
+        loop {
+            if pause_at == Some(self.k) {
+                return Ok(None);
+            }
+            let k = self.k;
+            let t = k as f64 * h;
+            let y = self.y;
+            let d = match engine::discrete_step(m, t, &y, &mut self.terrain, &mut self.cycle) {
+                Ok(d) => d,
+                Err(StepError::OffGrid(e)) => return Ok(Some(End::OffGrid(e.to_string()))),
+                Err(StepError::Singular) => return Ok(Some(End::NonFinite)),
+            };
+            let c = &d.held.commands;
+            self.gain_free &= c.throttle_front == 0.0 && c.throttle_rear == 0.0 && c.brake_front == 0.0 && c.brake_rear == 0.0;
+
+            // The main cycle: its start index is known once the pre-cycle has ended.
+            if self.main_index.is_none()
+                && let Some(t_mc) = self.cycle.main_start(&m.cycle)
+            {
+                self.main_index = Some(((t_mc / h).round() as u64).saturating_sub(1).max(k));
+            }
+            if let (Some(i_mc), None) = (self.main_index, &self.baseline)
+                && k + 1 >= i_mc
+            {
+                self.baseline = Some((y, engine::mechanical_energy(m, &y)));
+            }
+            if let Some(i_mc) = self.main_index {
+                if k >= i_mc {
+                    if let Some(prev) = self.previous_speed {
+                        self.distance += 0.5 * (prev + y[ix::VX]) * h;
+                    }
+                    self.previous_speed = Some(y[ix::VX]);
+                    self.constant_started |= d.reference >= v_max;
+                    if self.constant_started && !self.cycle.main.triggered() {
+                        self.averages.add(m, &y, &d);
+                        if stop.when_out_of_reach && self.time_to_target.is_none() {
+                            self.second_sum += y[ix::VX];
+                            if (self.averages.n as u64).is_multiple_of(steps_per_second) {
+                                self.second_means.push(self.second_sum / steps_per_second as f64);
+                                self.second_sum = 0.0;
+                                self.out_of_reach = self.second_means.beyond_reach(m, y[ix::MAIN_DISTANCE]);
+                            }
                         }
                     }
                 }
-            }
-            let t_mc = cycle.main_start(&m.cycle).unwrap_or(t);
-            if t >= t_mc && !cycle.main.triggered() {
-                let v = y[ix::VX];
-                peak_speed = Some(peak_speed.map_or(v, |p: f64| p.max(v)));
-                if time_to_target.is_none() && v >= TARGET_FRACTION * v_max {
-                    time_to_target = Some(t - t_mc);
+                let t_mc = self.cycle.main_start(&m.cycle).unwrap_or(t);
+                if t >= t_mc && !self.cycle.main.triggered() {
+                    let v = y[ix::VX];
+                    self.peak_speed = Some(self.peak_speed.map_or(v, |p: f64| p.max(v)));
+                    if self.time_to_target.is_none() && v >= TARGET_FRACTION * v_max {
+                        self.time_to_target = Some(t - t_mc);
+                    }
                 }
             }
-        }
-        if let Some(s) = series.as_mut()
-            && k.is_multiple_of(m.series_every.unwrap_or(1))
-        {
-            s.push(&engine::sample(m, t, &y, &d));
-        }
+            if let Some(s) = self.series.as_mut()
+                && k.is_multiple_of(m.series_every.unwrap_or(1))
+            {
+                s.push(&engine::sample(m, t, &y, &d));
+            }
 
-        // Stop conditions (MODEL §2.7).
-        if cycle.main.end_s.is_some_and(|end| t >= end + m.end_delay_s) {
-            break End::Completed;
-        }
-        if t >= m.time_limit_s {
-            break End::TimeLimit;
-        }
-        if (stop.at_target && time_to_target.is_some())
-            || (stop.at_deceleration && cycle.main.triggered())
-            || stop.after_constant_s.is_some_and(|s| averages.n * h >= s)
-            || out_of_reach
-        {
-            break End::Early;
-        }
-        // A robot that stays at a crawl long into the main cycle is not going.
-        if cycle.main_start(&m.cycle).is_some_and(|t_mc| t - t_mc > m.stall_timeout_s)
-            && peak_speed.unwrap_or(0.0) < did_not_move_speed(m)
-        {
-            break End::Stalled;
-        }
-        if d.reference <= 0.0 || y[ix::X] > progress_x + 0.01 {
-            progress_x = y[ix::X];
-            progress_t = t;
-        } else if t - progress_t > m.stall_timeout_s {
-            break End::Stalled;
-        }
-        if k.is_multiple_of(PROGRESS_EVERY)
-            && observer.progress(super::run::Progress {
-                simulated_s: t,
-                expected_s: m.nominal_time_s,
-            }) == Flow::Cancel
-        {
-            return Err(SimError::Cancelled);
-        }
+            // Stop conditions (MODEL §2.7).
+            if self.cycle.main.end_s.is_some_and(|end| t >= end + m.end_delay_s) {
+                return Ok(Some(End::Completed));
+            }
+            if t >= m.time_limit_s {
+                return Ok(Some(End::TimeLimit));
+            }
+            if (stop.at_target && self.time_to_target.is_some())
+                || (stop.at_deceleration && self.cycle.main.triggered())
+                || stop.after_constant_s.is_some_and(|s| self.averages.n * h >= s)
+                || self.out_of_reach
+            {
+                return Ok(Some(End::Early));
+            }
+            // A robot that stays at a crawl long into the main cycle is not going.
+            if self.cycle.main_start(&m.cycle).is_some_and(|t_mc| t - t_mc > m.stall_timeout_s)
+                && self.peak_speed.unwrap_or(0.0) < did_not_move_speed(m)
+            {
+                return Ok(Some(End::Stalled));
+            }
+            if d.reference <= 0.0 || y[ix::X] > self.progress_x + 0.01 {
+                self.progress_x = y[ix::X];
+                self.progress_t = t;
+            } else if t - self.progress_t > m.stall_timeout_s {
+                return Ok(Some(End::Stalled));
+            }
+            if k.is_multiple_of(PROGRESS_EVERY) && observer.progress(Progress { simulated_s: t, expected_s: m.nominal_time_s }) == Flow::Cancel {
+                return Err(SimError::Cancelled);
+            }
 
-        let next = engine::ode3(m, t, &y, &d.held);
-        if next.iter().any(|v| !v.is_finite()) {
-            break End::NonFinite;
+            let next = engine::ode3(m, t, &y, &d.held);
+            if next.iter().any(|v| !v.is_finite()) {
+                return Ok(Some(End::NonFinite));
+            }
+            self.y = next;
+            self.k += 1;
         }
-        y = next;
-        k += 1;
-    };
-    Ok(Trace {
-        end,
-        y,
-        t_last: k as f64 * h,
-        main_start: cycle.main_start(&m.cycle),
-        baseline,
-        distance,
-        averages,
-        time_to_target,
-        peak_speed,
-        series,
-    })
+    }
+
+    fn trace(self, m: &Model, end: End) -> Trace {
+        Trace {
+            end,
+            y: self.y,
+            t_last: self.k as f64 * m.h,
+            main_start: self.cycle.main_start(&m.cycle),
+            baseline: self.baseline,
+            distance: self.distance,
+            averages: self.averages,
+            time_to_target: self.time_to_target,
+            peak_speed: self.peak_speed,
+            series: self.series,
+        }
+    }
+}
+
+fn run_loop(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<Trace, SimError> {
+    let mut r = Runner::new(m);
+    let end = r.run(m, stop, None, observer)?.expect("runs until a stop condition");
+    Ok(r.trace(m, end))
+}
+
+/// A run paused at the end of the settling phase (MODEL §2.6), to be resumed any number of
+/// times. While the reference speed is zero the controller commands nothing as long as the robot
+/// does not creep forward; then the settled state does not depend on the P gain, and one
+/// settling serves every gain of a search.
+#[derive(Clone)]
+pub struct Settled {
+    runner: Runner,
+    /// The gain the settling ran with, if it acted (otherwise any gain may resume it).
+    gain: Option<f64>,
+}
+
+impl Settled {
+    /// Settles `m` (the first `cycle.settle_time_s` of the run).
+    pub fn new(m: &Model, observer: &mut dyn Observer) -> Result<Option<Settled>, SimError> {
+        let mut r = Runner::new(m);
+        let pause = (m.cycle.settle_s / m.h).round() as u64;
+        match r.run(m, EarlyStop::default(), Some(pause), observer)? {
+            Some(_) => Ok(None),
+            None => {
+                let gain = (!r.gain_free).then_some(m.p_gain);
+                Ok(Some(Settled { runner: r, gain }))
+            }
+        }
+    }
+
+    /// Simulated time the settling covered.
+    pub fn simulated_s(&self, m: &Model) -> f64 {
+        self.runner.k as f64 * m.h
+    }
+
+    /// Whether this settled state is the one a fresh run of `m` would reach (same model but for
+    /// the gain; the caller keeps everything else equal).
+    pub fn fits(&self, m: &Model) -> bool {
+        self.gain.is_none_or(|g| g == m.p_gain)
+    }
+
+    fn resume(&self, m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<Trace, SimError> {
+        let mut r = self.runner.clone();
+        let end = r.run(m, stop, None, observer)?.expect("runs until a stop condition");
+        Ok(r.trace(m, end))
+    }
+}
+
+/// [`run_model`] from a settled state (identical numbers when `settled.fits(m)`).
+pub fn run_settled(m: &Model, settled: &Settled, observer: &mut dyn Observer) -> Result<Outcome, SimError> {
+    assert!(settled.fits(m), "a settled state is resumed with the gain it settled with");
+    Ok(evaluate(m, settled.resume(m, EarlyStop::default(), observer)?))
+}
+
+/// [`probe_model`] from a settled state.
+pub fn probe_settled(m: &Model, settled: &Settled, stop: EarlyStop, observer: &mut dyn Observer) -> Result<Probe, SimError> {
+    assert!(settled.fits(m), "a settled state is resumed with the gain it settled with");
+    let trace = settled.resume(m, stop, observer)?;
+    Ok(probe_of(m, stop, trace))
 }
 
 /// The outcome of a complete run (MODEL §11).
@@ -432,7 +535,7 @@ fn evaluate(m: &Model, trace: Trace) -> Outcome {
 }
 
 /// The last six 1-s mean speeds of the constant-speed section.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct SecondMeans {
     ring: [f64; 6],
     count: usize,
@@ -464,6 +567,10 @@ fn classify(m: &Model, trace: &Trace) -> (Option<FailureReason>, Option<String>)
     let target = 3.6 * v_max;
     match &trace.end {
         End::Completed | End::Early if trace.time_to_target.is_some() => (None, None),
+        End::Completed | End::Early if trace.peak_speed.unwrap_or(0.0) < did_not_move_speed(m) => (
+            Some(FailureReason::DidNotMove),
+            Some(format!("the robot never got faster than {:.2} km/h", 3.6 * trace.peak_speed.unwrap_or(0.0))),
+        ),
         End::Completed | End::Early => {
             let peak = 3.6 * trace.peak_speed.unwrap_or(0.0);
             let n = trace.averages.n.max(1.0);
