@@ -75,8 +75,9 @@ fn calibration_hits_the_depth_and_finds_the_lowest_gain() {
 
 /// Published statements tilth is known not to reproduce, with the reason (see the note of the
 /// study issue): any other miss is a defect.
-const KNOWN_MISSES: [(&str, &str); 6] = [
+const KNOWN_MISSES: [(&str, &str); 7] = [
     ("RWD1, sandy, 15 cm: 4 → 10 km/h", "at 4 km/h the lowest succeeding gain leaves RWD1's rear axle on its high-slip branch (0.17 against 0.06 at 6 km/h)"),
+    ("depth 5 → 15 cm, sandy", "RWD1's 15 cm cases sit at the rear axle's traction limit, where the slip is bistable (≈ 0.06 or 0.14–0.17); which branch a case lands on moves this average by about 2 pp around the 3 pp tolerance"),
     ("lowest Wh/km spread (box plot), sandy", "FWD2's 15 cm cases fail, so its box spans fewer cases; among robots with all 12 cells AWD varies least"),
     ("regenerative braking only on sandy at 5 cm", "tilth's P controller brakes a little in the deceleration of most light cases"),
     ("largest regenerated energy", "as above"),
