@@ -43,6 +43,10 @@ struct StudyArgs {
     /// "speeds_kmh", "overrides", "p_gain"} or {"cases": [{"scenario", "target_depth_m", "p_gain"}]}.
     #[arg(long)]
     grid: Option<PathBuf>,
+    /// Compare a grid study with the paper's published figures too (for variants of the
+    /// paper's study: other options, gains, maps).
+    #[arg(long)]
+    compare: bool,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -638,7 +642,7 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
     let statistics = report::statistics(&results);
     let trends = report::trends(&results);
     let ranges = report::ranges(&results);
-    let published = a.paper.then(paper::published);
+    let published = (a.paper || a.compare).then(paper::published);
     let comparison = published.as_ref().map(|p| paper::compare(p, &results));
     let differences = published.as_ref().map(|p| paper::matrix_differences(p, &results));
 
