@@ -16,10 +16,20 @@ fn main() {
     let plain: f64 = results.iter().map(|r| r.outcome.simulated_time_s).sum();
     let runs: u32 = results.iter().map(|r| r.calibration.runs).sum();
     let cpu: f64 = results.iter().map(|r| r.wall_time_s).sum();
-    println!("paper study: {} cases on {threads} thread(s)", results.len());
+    println!(
+        "paper study: {} cases on {threads} thread(s)",
+        results.len()
+    );
     println!("wall time                      {wall:>10.1} s");
-    println!("simulated, calibration incl.   {simulated:>10.0} s  ({:.0} simulated s per wall s)", simulated / wall);
+    println!(
+        "simulated, calibration incl.   {simulated:>10.0} s  ({:.0} simulated s per wall s)",
+        simulated / wall
+    );
     println!("simulated s per thread-second  {:>10.0}", simulated / cpu);
     println!("final runs alone               {plain:>10.0} s");
-    println!("calibrated case / plain run    {:>10.2} × simulated time, {:.1} runs per case", simulated / plain, runs as f64 / results.len() as f64);
+    println!(
+        "calibrated case / plain run    {:>10.2} × simulated time, {:.1} runs per case",
+        simulated / plain,
+        runs as f64 / results.len() as f64
+    );
 }

@@ -150,7 +150,9 @@ fn parse_gain(text: &str) -> Result<GainChoice, String> {
     }
     match text.parse::<f64>() {
         Ok(g) if g.is_finite() && g > 0.0 => Ok(GainChoice::Fixed(g)),
-        _ => Err(format!("expected a positive number or \"auto\", got \"{text}\"")),
+        _ => Err(format!(
+            "expected a positive number or \"auto\", got \"{text}\""
+        )),
     }
 }
 
@@ -301,13 +303,17 @@ fn run(a: RunArgs) -> Result<ExitCode, Failure> {
     }
     if let Some(t) = a.tine_depth_m {
         if !(t.is_finite() && (0.0..=0.4).contains(&t)) {
-            return Err(Failure(format!("--tine-depth-m: must be between 0 and 0.4 m, got {t}"), 2));
+            return Err(Failure(
+                format!("--tine-depth-m: must be between 0 and 0.4 m, got {t}"),
+                2,
+            ));
         }
     }
     scenario.validate().map_err(|e| Failure(e.to_string(), 2))?;
     let depth = a.tine_depth_m.map_or(DepthChoice::Set, DepthChoice::Target);
     let started = Instant::now();
-    let calibrated = calibrate::calibrate(&scenario, depth, a.p_gain, &mut sim::Unobserved).map_err(|e| Failure(e.to_string(), 1))?;
+    let calibrated = calibrate::calibrate(&scenario, depth, a.p_gain, &mut sim::Unobserved)
+        .map_err(|e| Failure(e.to_string(), 1))?;
     let wall = started.elapsed().as_secs_f64();
     let scenario = calibrated.scenario;
     let outcome = calibrated.outcome;
@@ -324,7 +330,10 @@ fn run(a: RunArgs) -> Result<ExitCode, Failure> {
         print_summary(&scenario, &outcome, wall);
         let e = calibrated.effort;
         if e.runs > 1 {
-            println!("calibration   {} runs, {:.1} simulated s in all", e.runs, e.simulated_s);
+            println!(
+                "calibration   {} runs, {:.1} simulated s in all",
+                e.runs, e.simulated_s
+            );
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -623,7 +632,15 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
     use crate::study::{self, paper, report};
     let spec = match (&a.grid, a.paper) {
         (Some(path), false) => serde_json::from_value::<study::StudySpec>(read_json(path)?)
-            .map_err(|e| Failure(format!("{}: not a study (a grid or a case list): {e}", path.display()), 2))?,
+            .map_err(|e| {
+                Failure(
+                    format!(
+                        "{}: not a study (a grid or a case list): {e}",
+                        path.display()
+                    ),
+                    2,
+                )
+            })?,
         (None, true) => paper::study(),
         _ => return Err(Failure("give --paper or --grid FILE".into(), 2)),
     };
@@ -633,8 +650,16 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
     let cases = study::expand(&spec).map_err(|e| Failure(e.to_string(), 2))?;
     let cancel = std::sync::atomic::AtomicBool::new(false);
     let started = Instant::now();
-    let progress = |p: study::StudyProgress| eprint!("\r{}/{} cases ({:.0} s)", p.done, p.total, started.elapsed().as_secs_f64());
-    let results = study::run(&cases, a.threads, &progress, &cancel).map_err(|e| Failure(e.to_string(), 1))?;
+    let progress = |p: study::StudyProgress| {
+        eprint!(
+            "\r{}/{} cases ({:.0} s)",
+            p.done,
+            p.total,
+            started.elapsed().as_secs_f64()
+        )
+    };
+    let results =
+        study::run(&cases, a.threads, &progress, &cancel).map_err(|e| Failure(e.to_string(), 1))?;
     let wall = started.elapsed().as_secs_f64();
     eprintln!();
     let simulated: f64 = results.iter().map(|c| c.calibration.simulated_s).sum();
@@ -644,7 +669,9 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
     let ranges = report::ranges(&results);
     let published = (a.paper || a.compare).then(paper::published);
     let comparison = published.as_ref().map(|p| paper::compare(p, &results));
-    let differences = published.as_ref().map(|p| paper::matrix_differences(p, &results));
+    let differences = published
+        .as_ref()
+        .map(|p| paper::matrix_differences(p, &results));
 
     let mut md = String::from("# tilth study\n");
     md.push_str(&format!(
@@ -662,7 +689,10 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
     md.push_str("\n## kWh/ha and hectares per charge\n");
     md.push_str(&report::ranges_markdown(&ranges));
     if let (Some(p), Some(rows)) = (&published, &comparison) {
-        md.push_str(&format!("\n## Comparison with the paper\n\nSource: {}.\n", p.source));
+        md.push_str(&format!(
+            "\n## Comparison with the paper\n\nSource: {}.\n",
+            p.source
+        ));
         md.push_str(&paper::comparison_markdown(rows));
         if let Some(d) = &differences {
             md.push_str("\nCells whose success differs from the paper's matrix:\n\n");
@@ -676,9 +706,19 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
                     c.soil,
                     100.0 * c.depth_m,
                     c.speed_kmh,
-                    if c.published_success { "success" } else { "failure" },
-                    if c.tilth_success { "success" } else { "failure" },
-                    c.known.as_ref().map_or(String::new(), |k| format!(" — known difference: {k}"))
+                    if c.published_success {
+                        "success"
+                    } else {
+                        "failure"
+                    },
+                    if c.tilth_success {
+                        "success"
+                    } else {
+                        "failure"
+                    },
+                    c.known
+                        .as_ref()
+                        .map_or(String::new(), |k| format!(" — known difference: {k}"))
                 ));
             }
         }

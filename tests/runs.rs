@@ -226,15 +226,22 @@ fn cancellation_stops_a_run() {
 /// settling commanded nothing.
 #[test]
 fn resuming_a_settled_state_changes_nothing() {
-    use tilth::sim::run::{run_model, run_settled, Settled};
+    use tilth::sim::run::{Settled, run_model, run_settled};
     let s = scenario("RWD1", "clayey-loam", 0.074, 6.0);
     let mut m = Model::new(&s);
     let settled = Settled::new(&m, &mut Unobserved).unwrap().expect("settles");
     for gain in [3.0, 20.0] {
         m.p_gain = gain;
-        assert!(settled.fits(&m), "the settling commanded nothing, so it fits every gain");
+        assert!(
+            settled.fits(&m),
+            "the settling commanded nothing, so it fits every gain"
+        );
         let fresh = run_model(&m, &mut Unobserved).unwrap();
         let resumed = run_settled(&m, &settled, &mut Unobserved).unwrap();
-        assert_eq!(serde_json::to_string(&fresh).unwrap(), serde_json::to_string(&resumed).unwrap(), "gain {gain}");
+        assert_eq!(
+            serde_json::to_string(&fresh).unwrap(),
+            serde_json::to_string(&resumed).unwrap(),
+            "gain {gain}"
+        );
     }
 }

@@ -4,9 +4,9 @@
 use std::sync::atomic::AtomicBool;
 
 use serde_json::json;
-use tilth::sim::calibrate::{self, DepthChoice, GainChoice, DEPTH_TOLERANCE_M};
-use tilth::sim::{spec, FailureReason, Unobserved};
-use tilth::study::{self, paper, report, CaseList, CaseInput, StudySpec};
+use tilth::sim::calibrate::{self, DEPTH_TOLERANCE_M, DepthChoice, GainChoice};
+use tilth::sim::{FailureReason, Unobserved, spec};
+use tilth::study::{self, CaseInput, CaseList, StudySpec, paper, report};
 
 fn case(robot: &str, soil: &str, depth: f64, speed: f64) -> CaseInput {
     CaseInput {
@@ -41,11 +41,26 @@ fn deciding_cells_of_the_success_matrix() {
     let results = run(cells.iter().map(|&(r, s, d, v)| case(r, s, d, v)).collect());
     let published = paper::published();
     for c in &results {
-        let want = paper::published_success(&published, &c.robot, &c.soil, c.target_depth_m.unwrap(), c.speed_kmh);
-        assert_eq!(c.outcome.success, want, "{} {} {:?} {} km/h: {:?}", c.robot, c.soil, c.target_depth_m, c.speed_kmh, c.outcome.failure_detail);
+        let want = paper::published_success(
+            &published,
+            &c.robot,
+            &c.soil,
+            c.target_depth_m.unwrap(),
+            c.speed_kmh,
+        );
+        assert_eq!(
+            c.outcome.success, want,
+            "{} {} {:?} {} km/h: {:?}",
+            c.robot, c.soil, c.target_depth_m, c.speed_kmh, c.outcome.failure_detail
+        );
         if c.outcome.success {
             let depth = c.outcome.constant_speed.unwrap().tine_depth_m;
-            assert!((depth - c.target_depth_m.unwrap()).abs() <= DEPTH_TOLERANCE_M, "{} {}: depth {depth}", c.robot, c.soil);
+            assert!(
+                (depth - c.target_depth_m.unwrap()).abs() <= DEPTH_TOLERANCE_M,
+                "{} {}: depth {depth}",
+                c.robot,
+                c.soil
+            );
         }
     }
     // FWD1 on clayey loam "is unable to move at all".
@@ -58,30 +73,71 @@ fn deciding_cells_of_the_success_matrix() {
 /// the lowest that succeeds: 10 % below it the run fails.
 #[test]
 fn calibration_hits_the_depth_and_finds_the_lowest_gain() {
-    for (robot, soil, depth, speed) in [("AWD", "sandy-loam", 0.10, 8.0), ("RWD2", "clayey-loam", 0.05, 6.0)] {
+    for (robot, soil, depth, speed) in [
+        ("AWD", "sandy-loam", 0.10, 8.0),
+        ("RWD2", "clayey-loam", 0.05, 6.0),
+    ] {
         let s = spec::resolve(&json!({"robot": robot, "soil": soil, "cycle": {"speed_kmh": speed}, "numerics": {"series_interval_s": null}})).unwrap();
-        let c = calibrate::calibrate(&s, DepthChoice::Target(depth), GainChoice::AUTO, &mut Unobserved).unwrap();
+        let c = calibrate::calibrate(
+            &s,
+            DepthChoice::Target(depth),
+            GainChoice::AUTO,
+            &mut Unobserved,
+        )
+        .unwrap();
         assert!(c.outcome.success, "{robot} {soil}");
         let actual = c.outcome.constant_speed.unwrap().tine_depth_m;
-        assert!((actual - depth).abs() <= DEPTH_TOLERANCE_M, "{robot} on {soil}: {actual} for {depth}");
+        assert!(
+            (actual - depth).abs() <= DEPTH_TOLERANCE_M,
+            "{robot} on {soil}: {actual} for {depth}"
+        );
         assert_eq!(c.outcome.p_gain, c.scenario.controller.p_gain);
         // 10 % lower gain, same set depth: no longer reaches the target.
-        let lower = calibrate::calibrate(&c.scenario, DepthChoice::Set, GainChoice::Fixed(c.outcome.p_gain / 1.1), &mut Unobserved).unwrap();
-        assert!(!lower.outcome.success, "{robot} on {soil}: gain {} is not the lowest", c.outcome.p_gain);
+        let lower = calibrate::calibrate(
+            &c.scenario,
+            DepthChoice::Set,
+            GainChoice::Fixed(c.outcome.p_gain / 1.1),
+            &mut Unobserved,
+        )
+        .unwrap();
+        assert!(
+            !lower.outcome.success,
+            "{robot} on {soil}: gain {} is not the lowest",
+            c.outcome.p_gain
+        );
         // The calibration ran short probes: well under ten full cycles of simulated time.
-        assert!(c.effort.simulated_s < 10.0 * c.outcome.simulated_time_s, "{:?}", c.effort);
+        assert!(
+            c.effort.simulated_s < 10.0 * c.outcome.simulated_time_s,
+            "{:?}",
+            c.effort
+        );
     }
 }
 
 /// Published statements tilth is known not to reproduce, with the reason (see the note of the
 /// study issue): any other miss is a defect.
 const KNOWN_MISSES: [(&str, &str); 7] = [
-    ("RWD1, sandy, 15 cm: 4 → 10 km/h", "at 4 km/h the lowest succeeding gain leaves RWD1's rear axle on its high-slip branch (0.17 against 0.06 at 6 km/h)"),
-    ("depth 5 → 15 cm, sandy", "RWD1's 15 cm cases sit at the rear axle's traction limit, where the slip is bistable (≈ 0.06 or 0.14–0.17); which branch a case lands on moves this average by about 2 pp around the 3 pp tolerance"),
-    ("lowest Wh/km spread (box plot), sandy", "FWD2's 15 cm cases fail, so its box spans fewer cases; among robots with all 12 cells AWD varies least"),
-    ("regenerative braking only on sandy at 5 cm", "tilth's P controller brakes a little in the deceleration of most light cases"),
+    (
+        "RWD1, sandy, 15 cm: 4 → 10 km/h",
+        "at 4 km/h the lowest succeeding gain leaves RWD1's rear axle on its high-slip branch (0.17 against 0.06 at 6 km/h)",
+    ),
+    (
+        "depth 5 → 15 cm, sandy",
+        "RWD1's 15 cm cases sit at the rear axle's traction limit, where the slip is bistable (≈ 0.06 or 0.14–0.17); which branch a case lands on moves this average by about 2 pp around the 3 pp tolerance",
+    ),
+    (
+        "lowest Wh/km spread (box plot), sandy",
+        "FWD2's 15 cm cases fail, so its box spans fewer cases; among robots with all 12 cells AWD varies least",
+    ),
+    (
+        "regenerative braking only on sandy at 5 cm",
+        "tilth's P controller brakes a little in the deceleration of most light cases",
+    ),
     ("largest regenerated energy", "as above"),
-    ("lowest Wh/km of RWD2", "at 5 cm the 8 and 10 km/h cases differ by less than 0.5 %; tilth's motor map (MODEL §12 D16) favours 10 km/h"),
+    (
+        "lowest Wh/km of RWD2",
+        "at 5 cm the 8 and 10 km/h cases differ by less than 0.5 %; tilth's motor map (MODEL §12 D16) favours 10 km/h",
+    ),
     ("lowest Wh/km of AWD", "as for RWD2"),
 ];
 
@@ -94,16 +150,29 @@ fn full_paper_study() {
     let published = paper::published();
     let differences = paper::matrix_differences(&published, &results);
     let unexplained: Vec<_> = differences.iter().filter(|d| d.known.is_none()).collect();
-    assert!(unexplained.is_empty(), "cells differing from Fig. 11: {unexplained:?}");
+    assert!(
+        unexplained.is_empty(),
+        "cells differing from Fig. 11: {unexplained:?}"
+    );
     assert!(differences.len() <= 1);
     for row in paper::compare(&published, &results) {
         let known = KNOWN_MISSES.iter().any(|(s, _)| *s == row.statement);
-        assert!(row.within_tolerance || known, "published figure missed: {row:?}");
+        assert!(
+            row.within_tolerance || known,
+            "published figure missed: {row:?}"
+        );
     }
     for r in &results {
         if r.outcome.success {
             let d = r.outcome.constant_speed.unwrap().tine_depth_m;
-            assert!((d - r.target_depth_m.unwrap()).abs() <= DEPTH_TOLERANCE_M, "{} {} {:?} {}: depth {d}", r.robot, r.soil, r.target_depth_m, r.speed_kmh);
+            assert!(
+                (d - r.target_depth_m.unwrap()).abs() <= DEPTH_TOLERANCE_M,
+                "{} {} {:?} {}: depth {d}",
+                r.robot,
+                r.soil,
+                r.target_depth_m,
+                r.speed_kmh
+            );
         }
     }
 }

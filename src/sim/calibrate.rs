@@ -109,22 +109,51 @@ pub struct Calibrated {
 /// One depth probe at `first_guess` and one corrected step: actual depth grows with set depth
 /// at a slope of about [`DEPTH_SLOPE`], so the step lands close to the target; the full run
 /// that follows checks it.
-fn calibrate_depth(m: &mut Model, target_m: f64, first_guess: f64, effort: &mut Effort, observer: &mut dyn Observer) -> Result<DepthCalibration, SimError> {
-    let stop = EarlyStop { after_constant_s: Some(DEPTH_WINDOW_S), ..Default::default() };
+fn calibrate_depth(
+    m: &mut Model,
+    target_m: f64,
+    first_guess: f64,
+    effort: &mut Effort,
+    observer: &mut dyn Observer,
+) -> Result<DepthCalibration, SimError> {
+    let stop = EarlyStop {
+        after_constant_s: Some(DEPTH_WINDOW_S),
+        ..Default::default()
+    };
     m.set_tine_depth(first_guess);
     let p = run::probe_model(m, stop, observer)?;
     effort.add(p.simulated_time_s);
     let probed = p.constant_speed.map_or(f64::NAN, |c| c.tine_depth_m);
     // No constant-speed section (the robot never got going): keep the first guess.
-    let set = if probed.is_finite() { first_guess + (target_m - probed) / DEPTH_SLOPE } else { first_guess };
-    Ok(DepthCalibration { target_depth_m: target_m, set_depth_m: set, probed_depth_m: probed, converged: false })
+    let set = if probed.is_finite() {
+        first_guess + (target_m - probed) / DEPTH_SLOPE
+    } else {
+        first_guess
+    };
+    Ok(DepthCalibration {
+        target_depth_m: target_m,
+        set_depth_m: set,
+        probed_depth_m: probed,
+        converged: false,
+    })
 }
 
 /// A gain probe: does the run reach 98 % of the target before the deceleration? Resumes the
 /// settled state when it holds for any gain.
-fn gain_probe(m: &mut Model, p_gain: f64, settled: Option<&Settled>, effort: &mut Effort, observer: &mut dyn Observer) -> Result<Probe, SimError> {
+fn gain_probe(
+    m: &mut Model,
+    p_gain: f64,
+    settled: Option<&Settled>,
+    effort: &mut Effort,
+    observer: &mut dyn Observer,
+) -> Result<Probe, SimError> {
     m.p_gain = p_gain;
-    let stop = EarlyStop { at_target: true, at_deceleration: true, when_out_of_reach: true, ..Default::default() };
+    let stop = EarlyStop {
+        at_target: true,
+        at_deceleration: true,
+        when_out_of_reach: true,
+        ..Default::default()
+    };
     let p = match settled.filter(|s| s.fits(m)) {
         Some(s) => {
             let p = run::probe_settled(m, s, stop, observer)?;
@@ -146,12 +175,24 @@ fn gain_probe(m: &mut Model, p_gain: f64, settled: Option<&Settled>, effort: &mu
 /// shrinks the steady-state speed error), so the same lowest gain is found faster by starting
 /// at `start`, walking the ladder down while the runs succeed or up while they fail, and then
 /// bisecting between the highest failing and the lowest succeeding gain.
-fn search_gain(m: &mut Model, start: f64, settled: Option<&Settled>, effort: &mut Effort, observer: &mut dyn Observer) -> Result<GainSearch, SimError> {
-    let mut reached = |m: &mut Model, g: f64, effort: &mut Effort| -> Result<(bool, Option<FailureReason>), SimError> {
+fn search_gain(
+    m: &mut Model,
+    start: f64,
+    settled: Option<&Settled>,
+    effort: &mut Effort,
+    observer: &mut dyn Observer,
+) -> Result<GainSearch, SimError> {
+    let mut reached = |m: &mut Model,
+                       g: f64,
+                       effort: &mut Effort|
+     -> Result<(bool, Option<FailureReason>), SimError> {
         let p = gain_probe(m, g, settled, effort, observer)?;
         Ok((p.time_to_target_s.is_some(), p.failure_reason))
     };
-    let start_index = GAIN_LADDER.iter().position(|&g| g >= start).unwrap_or(GAIN_LADDER.len() - 1);
+    let start_index = GAIN_LADDER
+        .iter()
+        .position(|&g| g >= start)
+        .unwrap_or(GAIN_LADDER.len() - 1);
     let (ok, reason) = reached(m, GAIN_LADDER[start_index], effort)?;
     // Bracket (highest failing, lowest succeeding) on the ladder.
     let (mut lo, mut hi) = if ok {
@@ -160,7 +201,11 @@ fn search_gain(m: &mut Model, start: f64, settled: Option<&Settled>, effort: &mu
             hi -= 1;
         }
         if hi == 0 {
-            return Ok(GainSearch { p_gain: GAIN_LADDER[0], succeeded: true, failure_reason: None });
+            return Ok(GainSearch {
+                p_gain: GAIN_LADDER[0],
+                succeeded: true,
+                failure_reason: None,
+            });
         }
         (GAIN_LADDER[hi - 1], GAIN_LADDER[hi])
     } else {
@@ -180,15 +225,27 @@ fn search_gain(m: &mut Model, start: f64, settled: Option<&Settled>, effort: &mu
         match found {
             Some(i) => (GAIN_LADDER[i - 1], GAIN_LADDER[i]),
             None => {
-                return Ok(GainSearch { p_gain: GAIN_LADDER[GAIN_LADDER.len() - 1], succeeded: false, failure_reason: last_reason });
+                return Ok(GainSearch {
+                    p_gain: GAIN_LADDER[GAIN_LADDER.len() - 1],
+                    succeeded: false,
+                    failure_reason: last_reason,
+                });
             }
         }
     };
     while hi / lo > GAIN_RESOLUTION {
         let mid = (lo * hi).sqrt();
-        if reached(m, mid, effort)?.0 { hi = mid } else { lo = mid }
+        if reached(m, mid, effort)?.0 {
+            hi = mid
+        } else {
+            lo = mid
+        }
     }
-    Ok(GainSearch { p_gain: hi, succeeded: true, failure_reason: None })
+    Ok(GainSearch {
+        p_gain: hi,
+        succeeded: true,
+        failure_reason: None,
+    })
 }
 
 /// Calibrates depth and/or gain as asked, then runs the scenario in full.
@@ -199,7 +256,12 @@ fn search_gain(m: &mut Model, start: f64, settled: Option<&Settled>, effort: &mu
 /// the gain moved it out of the tolerance the depth is corrected from that run and the gain
 /// searched again (at most twice). Every gain probe and the full run resume one settled state
 /// per depth (see [`Settled`]).
-pub fn calibrate(scenario: &Scenario, depth: DepthChoice, gain: GainChoice, observer: &mut dyn Observer) -> Result<Calibrated, SimError> {
+pub fn calibrate(
+    scenario: &Scenario,
+    depth: DepthChoice,
+    gain: GainChoice,
+    observer: &mut dyn Observer,
+) -> Result<Calibrated, SimError> {
     scenario.validate()?;
     let mut m = Model::new(scenario);
     let mut effort = Effort::default();
@@ -231,7 +293,13 @@ pub fn calibrate(scenario: &Scenario, depth: DepthChoice, gain: GainChoice, obse
             Some(s) => run::run_settled(&m, s, observer)?,
             None => run::run_model(&m, observer)?,
         };
-        effort.add(o.simulated_time_s - settled.as_ref().filter(|s| s.fits(&m)).map_or(0.0, |s| s.simulated_s(&m)));
+        effort.add(
+            o.simulated_time_s
+                - settled
+                    .as_ref()
+                    .filter(|s| s.fits(&m))
+                    .map_or(0.0, |s| s.simulated_s(&m)),
+        );
         let correction = match (depth, &o.constant_speed) {
             (DepthChoice::Target(t), Some(c)) if o.success => Some(t - c.tine_depth_m),
             _ => None,
@@ -254,5 +322,11 @@ pub fn calibrate(scenario: &Scenario, depth: DepthChoice, gain: GainChoice, obse
     let mut scenario = scenario.clone();
     scenario.implement.set_depth_m = m.set_depth_m;
     scenario.controller.p_gain = m.p_gain;
-    Ok(Calibrated { scenario, outcome, depth: depth_result, gain: gain_result, effort })
+    Ok(Calibrated {
+        scenario,
+        outcome,
+        depth: depth_result,
+        gain: gain_result,
+        effort,
+    })
 }

@@ -6,6 +6,7 @@ use super::control::{Commands, CycleReference, control_value};
 use super::kinematics::{Rotation, TineRowPose, Vec2, point_velocity, wheel_point};
 use super::model::{G, MAX_TINE_ROWS, Model, SPAWN_DEPTH_M, START_X_M, TineRowGeometry};
 use super::outcome::Sample;
+use super::powertrain::AxleState;
 use super::scenario::Drive;
 use super::terrain::{ExitPoint, OffGrid, Terrain};
 use super::tine::{TineForce, TineSoil, draft_force};
@@ -444,6 +445,21 @@ pub fn discrete_step(
     })
 }
 
+/// Motor, final drive and brakes of both axles at the (clamped, ≥ 0) wheel spins of `y` for the
+/// held commands (MODEL §10.3–10.4).
+#[inline]
+pub fn axle_states(m: &Model, y: &State, cmd: &Commands) -> (AxleState, AxleState) {
+    let front = m.front_drive.state(
+        y[ix::SPIN_FRONT].max(0.0),
+        cmd.throttle_front,
+        cmd.brake_front,
+    );
+    let rear = m
+        .rear_drive
+        .state(y[ix::SPIN_REAR].max(0.0), cmd.throttle_rear, cmd.brake_rear);
+    (front, rear)
+}
+
 /// Spin derivative of a saturating (≥ 0) integrator (MODEL §2.3, §7.4).
 #[inline]
 fn spin_rate(spin: f64, torque: f64, inertia: f64) -> f64 {
@@ -476,13 +492,7 @@ pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
     let spin_f = y[ix::SPIN_FRONT].max(0.0);
     let spin_r = y[ix::SPIN_REAR].max(0.0);
     let spin_h = y[ix::SPIN_HARROW].max(0.0);
-    let cmd = &held.commands;
-    let front = m
-        .front_drive
-        .state(spin_f, cmd.throttle_front, cmd.brake_front);
-    let rear = m
-        .rear_drive
-        .state(spin_r, cmd.throttle_rear, cmd.brake_rear);
+    let (front, rear) = axle_states(m, y, &held.commands);
     d[ix::SPIN_FRONT] = spin_rate(
         spin_f,
         front.axle_torque_nm - 2.0 * held.torque_front,
@@ -585,14 +595,7 @@ pub fn mechanical_energy(m: &Model, y: &State) -> f64 {
 /// The series sample of one step.
 pub fn sample(m: &Model, t: f64, y: &State, d: &Discrete) -> Sample {
     let cmd = &d.held.commands;
-    let spin_f = y[ix::SPIN_FRONT];
-    let spin_r = y[ix::SPIN_REAR];
-    let front = m
-        .front_drive
-        .state(spin_f, cmd.throttle_front, cmd.brake_front);
-    let rear = m
-        .rear_drive
-        .state(spin_r, cmd.throttle_rear, cmd.brake_rear);
+    let (front, rear) = axle_states(m, y, cmd);
     let power = m.auxiliary_w + front.electrical_power_w + rear.electrical_power_w;
     let b = m.battery.state(y[ix::SOD], power);
     let last = m.row_count - 1;

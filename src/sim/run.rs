@@ -84,12 +84,7 @@ impl Averages {
     fn add(&mut self, m: &Model, y: &State, d: &Discrete) {
         let s = &mut self.sum;
         let cmd = &d.held.commands;
-        let front = m
-            .front_drive
-            .state(y[ix::SPIN_FRONT], cmd.throttle_front, cmd.brake_front);
-        let rear = m
-            .rear_drive
-            .state(y[ix::SPIN_REAR], cmd.throttle_rear, cmd.brake_rear);
+        let (front, rear) = engine::axle_states(m, y, cmd);
         let last = m.row_count - 1;
         let tine_x: f64 = d.tine_fx[..m.row_count].iter().sum();
         let tine_z: f64 = d.tine_fz[..m.row_count].iter().sum();
@@ -219,18 +214,28 @@ pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimE
 }
 
 /// A search run: stops early as `stop` says and reports the target and the averages.
-pub fn probe_model(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<Probe, SimError> {
+pub fn probe_model(
+    m: &Model,
+    stop: EarlyStop,
+    observer: &mut dyn Observer,
+) -> Result<Probe, SimError> {
     let trace = run_loop(m, stop, observer)?;
     Ok(probe_of(m, stop, trace))
 }
 
 fn probe_of(m: &Model, stop: EarlyStop, trace: Trace) -> Probe {
-    let decided = !(trace.end == End::Early && trace.time_to_target.is_none() && !stop.at_deceleration);
+    let decided =
+        !(trace.end == End::Early && trace.time_to_target.is_none() && !stop.at_deceleration);
     let simulated_time_s = trace.t_last;
     let time_to_target_s = trace.time_to_target;
     let constant_speed = trace.averages.mean();
     let failure_reason = if decided { classify(m, &trace).0 } else { None };
-    Probe { time_to_target_s, constant_speed, failure_reason, simulated_time_s }
+    Probe {
+        time_to_target_s,
+        constant_speed,
+        failure_reason,
+        simulated_time_s,
+    }
 }
 
 /// The loop's whole state, so that a run can be paused at the end of the settling phase and
@@ -268,7 +273,11 @@ struct Runner {
 impl Runner {
     fn new(m: &Model) -> Self {
         let y = engine::initial_state(m);
-        let second_pass_x = if m.second_pass_rear { m.rear_wheel.x } else { m.front_wheel.x };
+        let second_pass_x = if m.second_pass_rear {
+            m.rear_wheel.x
+        } else {
+            m.front_wheel.x
+        };
         Runner {
             k: 0,
             y,
@@ -282,7 +291,10 @@ impl Runner {
             ),
             cycle: CycleReference::default(),
             series: m.series_every.map(|every| {
-                let mut s = Series { interval_s: every as f64 * m.h, ..Default::default() };
+                let mut s = Series {
+                    interval_s: every as f64 * m.h,
+                    ..Default::default()
+                };
                 s.reserve((m.nominal_time_s / m.h) as usize / every as usize + 2);
                 s
             }),
@@ -305,7 +317,13 @@ impl Runner {
 
     /// Runs steps until a stop condition holds, or until step `pause_at` is about to be taken
     /// (then `Ok(None)`).
-    fn run(&mut self, m: &Model, stop: EarlyStop, pause_at: Option<u64>, observer: &mut dyn Observer) -> Result<Option<End>, SimError> {
+    fn run(
+        &mut self,
+        m: &Model,
+        stop: EarlyStop,
+        pause_at: Option<u64>,
+        observer: &mut dyn Observer,
+    ) -> Result<Option<End>, SimError> {
         let h = m.h;
         let v_max = m.cycle.speed;
         let steps_per_second = (1.0 / h).round().max(1.0) as u64;
@@ -322,7 +340,10 @@ impl Runner {
                 Err(StepError::Singular) => return Ok(Some(End::NonFinite)),
             };
             let c = &d.held.commands;
-            self.gain_free &= c.throttle_front == 0.0 && c.throttle_rear == 0.0 && c.brake_front == 0.0 && c.brake_rear == 0.0;
+            self.gain_free &= c.throttle_front == 0.0
+                && c.throttle_rear == 0.0
+                && c.brake_front == 0.0
+                && c.brake_rear == 0.0;
 
             // The main cycle: its start index is known once the pre-cycle has ended.
             if self.main_index.is_none()
@@ -347,9 +368,11 @@ impl Runner {
                         if stop.when_out_of_reach && self.time_to_target.is_none() {
                             self.second_sum += y[ix::VX];
                             if (self.averages.n as u64).is_multiple_of(steps_per_second) {
-                                self.second_means.push(self.second_sum / steps_per_second as f64);
+                                self.second_means
+                                    .push(self.second_sum / steps_per_second as f64);
                                 self.second_sum = 0.0;
-                                self.out_of_reach = self.second_means.beyond_reach(m, y[ix::MAIN_DISTANCE]);
+                                self.out_of_reach =
+                                    self.second_means.beyond_reach(m, y[ix::MAIN_DISTANCE]);
                             }
                         }
                     }
@@ -370,7 +393,12 @@ impl Runner {
             }
 
             // Stop conditions (MODEL §2.7).
-            if self.cycle.main.end_s.is_some_and(|end| t >= end + m.end_delay_s) {
+            if self
+                .cycle
+                .main
+                .end_s
+                .is_some_and(|end| t >= end + m.end_delay_s)
+            {
                 return Ok(Some(End::Completed));
             }
             if t >= m.time_limit_s {
@@ -378,13 +406,18 @@ impl Runner {
             }
             if (stop.at_target && self.time_to_target.is_some())
                 || (stop.at_deceleration && self.cycle.main.triggered())
-                || stop.after_constant_s.is_some_and(|s| self.averages.n * h >= s)
+                || stop
+                    .after_constant_s
+                    .is_some_and(|s| self.averages.n * h >= s)
                 || self.out_of_reach
             {
                 return Ok(Some(End::Early));
             }
             // A robot that stays at a crawl long into the main cycle is not going.
-            if self.cycle.main_start(&m.cycle).is_some_and(|t_mc| t - t_mc > m.stall_timeout_s)
+            if self
+                .cycle
+                .main_start(&m.cycle)
+                .is_some_and(|t_mc| t - t_mc > m.stall_timeout_s)
                 && self.peak_speed.unwrap_or(0.0) < did_not_move_speed(m)
             {
                 return Ok(Some(End::Stalled));
@@ -395,7 +428,12 @@ impl Runner {
             } else if t - self.progress_t > m.stall_timeout_s {
                 return Ok(Some(End::Stalled));
             }
-            if k.is_multiple_of(PROGRESS_EVERY) && observer.progress(Progress { simulated_s: t, expected_s: m.nominal_time_s }) == Flow::Cancel {
+            if k.is_multiple_of(PROGRESS_EVERY)
+                && observer.progress(Progress {
+                    simulated_s: t,
+                    expected_s: m.nominal_time_s,
+                }) == Flow::Cancel
+            {
                 return Err(SimError::Cancelled);
             }
 
@@ -426,7 +464,9 @@ impl Runner {
 
 fn run_loop(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<Trace, SimError> {
     let mut r = Runner::new(m);
-    let end = r.run(m, stop, None, observer)?.expect("runs until a stop condition");
+    let end = r
+        .run(m, stop, None, observer)?
+        .expect("runs until a stop condition");
     Ok(r.trace(m, end))
 }
 
@@ -466,22 +506,47 @@ impl Settled {
         self.gain.is_none_or(|g| g == m.p_gain)
     }
 
-    fn resume(&self, m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<Trace, SimError> {
+    fn resume(
+        &self,
+        m: &Model,
+        stop: EarlyStop,
+        observer: &mut dyn Observer,
+    ) -> Result<Trace, SimError> {
         let mut r = self.runner.clone();
-        let end = r.run(m, stop, None, observer)?.expect("runs until a stop condition");
+        let end = r
+            .run(m, stop, None, observer)?
+            .expect("runs until a stop condition");
         Ok(r.trace(m, end))
     }
 }
 
 /// [`run_model`] from a settled state (identical numbers when `settled.fits(m)`).
-pub fn run_settled(m: &Model, settled: &Settled, observer: &mut dyn Observer) -> Result<Outcome, SimError> {
-    assert!(settled.fits(m), "a settled state is resumed with the gain it settled with");
-    Ok(evaluate(m, settled.resume(m, EarlyStop::default(), observer)?))
+pub fn run_settled(
+    m: &Model,
+    settled: &Settled,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, SimError> {
+    assert!(
+        settled.fits(m),
+        "a settled state is resumed with the gain it settled with"
+    );
+    Ok(evaluate(
+        m,
+        settled.resume(m, EarlyStop::default(), observer)?,
+    ))
 }
 
 /// [`probe_model`] from a settled state.
-pub fn probe_settled(m: &Model, settled: &Settled, stop: EarlyStop, observer: &mut dyn Observer) -> Result<Probe, SimError> {
-    assert!(settled.fits(m), "a settled state is resumed with the gain it settled with");
+pub fn probe_settled(
+    m: &Model,
+    settled: &Settled,
+    stop: EarlyStop,
+    observer: &mut dyn Observer,
+) -> Result<Probe, SimError> {
+    assert!(
+        settled.fits(m),
+        "a settled state is resumed with the gain it settled with"
+    );
     let trace = settled.resume(m, stop, observer)?;
     Ok(probe_of(m, stop, trace))
 }
@@ -489,7 +554,18 @@ pub fn probe_settled(m: &Model, settled: &Settled, stop: EarlyStop, observer: &m
 /// The outcome of a complete run (MODEL §11).
 fn evaluate(m: &Model, trace: Trace) -> Outcome {
     let (reason, detail) = classify(m, &trace);
-    let Trace { end, y, t_last, main_start, baseline, distance, averages, time_to_target, peak_speed, series } = trace;
+    let Trace {
+        end,
+        y,
+        t_last,
+        main_start,
+        baseline,
+        distance,
+        averages,
+        time_to_target,
+        peak_speed,
+        series,
+    } = trace;
     let mut outcome = Outcome {
         success: false,
         failure_reason: None,
@@ -569,7 +645,10 @@ fn classify(m: &Model, trace: &Trace) -> (Option<FailureReason>, Option<String>)
         End::Completed | End::Early if trace.time_to_target.is_some() => (None, None),
         End::Completed | End::Early if trace.peak_speed.unwrap_or(0.0) < did_not_move_speed(m) => (
             Some(FailureReason::DidNotMove),
-            Some(format!("the robot never got faster than {:.2} km/h", 3.6 * trace.peak_speed.unwrap_or(0.0))),
+            Some(format!(
+                "the robot never got faster than {:.2} km/h",
+                3.6 * trace.peak_speed.unwrap_or(0.0)
+            )),
         ),
         End::Completed | End::Early => {
             let peak = 3.6 * trace.peak_speed.unwrap_or(0.0);
@@ -631,9 +710,11 @@ fn classify(m: &Model, trace: &Trace) -> (Option<FailureReason>, Option<String>)
         }
         End::NonFinite => (
             Some(FailureReason::NonFiniteState),
-            Some(format!("the state became non-finite at t = {:.3} s", trace.t_last)),
+            Some(format!(
+                "the state became non-finite at t = {:.3} s",
+                trace.t_last
+            )),
         ),
         End::OffGrid(e) => (Some(FailureReason::LeftGroundGrid), Some(e.clone())),
     }
 }
-

@@ -104,13 +104,23 @@ pub enum StudyError {
 fn part_name(spec: &Value, part: &str) -> String {
     match spec.get(part) {
         Some(Value::String(s)) => s.clone(),
-        Some(Value::Object(o)) => o.get("preset").and_then(Value::as_str).unwrap_or("custom").to_owned(),
+        Some(Value::Object(o)) => o
+            .get("preset")
+            .and_then(Value::as_str)
+            .unwrap_or("custom")
+            .to_owned(),
         _ => "custom".to_owned(),
     }
 }
 
 fn prefixed(e: ScenarioError, prefix: &str) -> ScenarioError {
-    ScenarioError { errors: e.errors.into_iter().map(|f| FieldError::new(format!("{prefix}.{}", f.field), f.reason)).collect() }
+    ScenarioError {
+        errors: e
+            .errors
+            .into_iter()
+            .map(|f| FieldError::new(format!("{prefix}.{}", f.field), f.reason))
+            .collect(),
+    }
 }
 
 /// Expands and validates a study spec into its cases; every error names the case.
@@ -119,12 +129,23 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
     let mut errors = Vec::new();
     match study {
         StudySpec::Grid(g) => {
-            let depths: Vec<(Option<f64>, Option<f64>)> = match (g.target_depths_m.is_empty(), g.set_depths_m.is_empty()) {
+            let depths: Vec<(Option<f64>, Option<f64>)> = match (
+                g.target_depths_m.is_empty(),
+                g.set_depths_m.is_empty(),
+            ) {
                 (false, true) => g.target_depths_m.iter().map(|&d| (Some(d), None)).collect(),
                 (true, false) => g.set_depths_m.iter().map(|&d| (None, Some(d))).collect(),
-                _ => return Err(FieldError::new("target_depths_m", "give exactly one of target_depths_m and set_depths_m, with at least one depth").into()),
+                _ => return Err(FieldError::new(
+                    "target_depths_m",
+                    "give exactly one of target_depths_m and set_depths_m, with at least one depth",
+                )
+                .into()),
             };
-            for (field, n) in [("robots", g.robots.len()), ("soils", g.soils.len()), ("speeds_kmh", g.speeds_kmh.len())] {
+            for (field, n) in [
+                ("robots", g.robots.len()),
+                ("soils", g.soils.len()),
+                ("speeds_kmh", g.speeds_kmh.len()),
+            ] {
                 if n == 0 {
                     errors.push(FieldError::new(field, "must list at least one value"));
                 }
@@ -132,7 +153,10 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
             for (i, (target, _)) in depths.iter().enumerate() {
                 if let Some(t) = target {
                     if !(t.is_finite() && (0.0..=0.4).contains(t)) {
-                        errors.push(FieldError::new(format!("target_depths_m[{i}]"), format!("must be between 0 and 0.4 m, got {t}")));
+                        errors.push(FieldError::new(
+                            format!("target_depths_m[{i}]"),
+                            format!("must be between 0 and 0.4 m, got {t}"),
+                        ));
                     }
                 }
             }
@@ -143,18 +167,34 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
                 for soil in &g.soils {
                     for (target, set) in &depths {
                         for speed in &g.speeds_kmh {
-                            let mut v = g.overrides.clone().unwrap_or_else(|| Value::Object(Default::default()));
+                            let mut v = g
+                                .overrides
+                                .clone()
+                                .unwrap_or_else(|| Value::Object(Default::default()));
                             if !v.is_object() {
-                                return Err(FieldError::new("overrides", "must be a scenario object").into());
+                                return Err(FieldError::new(
+                                    "overrides",
+                                    "must be a scenario object",
+                                )
+                                .into());
                             }
                             let mut own = serde_json::json!({"robot": robot, "soil": soil, "cycle": {"speed_kmh": speed}, "numerics": {"series_interval_s": null}});
                             if let Some(set) = set {
                                 own["implement"] = serde_json::json!({"set_depth_m": set});
                             }
                             spec::merge(&mut v, &own);
-                            let label = format!("case {robot}/{soil}/{}/{speed} km/h", target.or(*set).unwrap_or(f64::NAN));
+                            let label = format!(
+                                "case {robot}/{soil}/{}/{speed} km/h",
+                                target.or(*set).unwrap_or(f64::NAN)
+                            );
                             match spec::resolve(&v) {
-                                Ok(scenario) => cases.push(Case { robot: robot.clone(), soil: soil.clone(), target_depth_m: *target, scenario, p_gain: g.p_gain }),
+                                Ok(scenario) => cases.push(Case {
+                                    robot: robot.clone(),
+                                    soil: soil.clone(),
+                                    target_depth_m: *target,
+                                    scenario,
+                                    p_gain: g.p_gain,
+                                }),
                                 Err(e) => errors.extend(prefixed(e, &label).errors),
                             }
                         }
@@ -177,7 +217,11 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
             }
         }
     }
-    if errors.is_empty() { Ok(cases) } else { Err(ScenarioError { errors }) }
+    if errors.is_empty() {
+        Ok(cases)
+    } else {
+        Err(ScenarioError { errors })
+    }
 }
 
 /// Progress of a study: cases finished out of all.
@@ -190,8 +234,16 @@ pub struct StudyProgress {
 /// Runs one case: calibrate as asked, then the full run.
 pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError> {
     let started = std::time::Instant::now();
-    let mut observer = |_: Progress| if cancel.load(Ordering::Relaxed) { Flow::Cancel } else { Flow::Continue };
-    let depth = case.target_depth_m.map_or(DepthChoice::Set, DepthChoice::Target);
+    let mut observer = |_: Progress| {
+        if cancel.load(Ordering::Relaxed) {
+            Flow::Cancel
+        } else {
+            Flow::Continue
+        }
+    };
+    let depth = case
+        .target_depth_m
+        .map_or(DepthChoice::Set, DepthChoice::Target);
     let mut scenario = case.scenario.clone();
     if let GainChoice::Fixed(g) = case.p_gain {
         scenario.controller.p_gain = g;
@@ -205,14 +257,22 @@ pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError
         set_depth_m: c.scenario.implement.set_depth_m,
         calibration: c.effort,
         wall_time_s: started.elapsed().as_secs_f64(),
-        outcome: Outcome { series: None, ..c.outcome },
+        outcome: Outcome {
+            series: None,
+            ..c.outcome
+        },
     })
 }
 
 /// Runs the cases on a rayon pool of `threads` threads (all cores when `None`), slowest first
 /// for a short tail; results come back in the cases' order. `progress` hears of each finished
 /// case; setting `cancel` stops every running case.
-pub fn run(cases: &[Case], threads: Option<usize>, progress: &(dyn Fn(StudyProgress) + Sync), cancel: &AtomicBool) -> Result<Vec<CaseResult>, StudyError> {
+pub fn run(
+    cases: &[Case],
+    threads: Option<usize>,
+    progress: &(dyn Fn(StudyProgress) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Vec<CaseResult>, StudyError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         builder = builder.num_threads(n.max(1));
@@ -220,7 +280,13 @@ pub fn run(cases: &[Case], threads: Option<usize>, progress: &(dyn Fn(StudyProgr
     let pool = builder.build().expect("a thread pool can be built");
     // Low target speeds mean long cycles: start those first.
     let mut order: Vec<usize> = (0..cases.len()).collect();
-    order.sort_by(|&a, &b| cases[a].scenario.cycle.speed_kmh.total_cmp(&cases[b].scenario.cycle.speed_kmh));
+    order.sort_by(|&a, &b| {
+        cases[a]
+            .scenario
+            .cycle
+            .speed_kmh
+            .total_cmp(&cases[b].scenario.cycle.speed_kmh)
+    });
     let done = AtomicUsize::new(0);
     let total = cases.len();
     let results: Vec<(usize, Result<CaseResult, SimError>)> = pool.install(|| {
@@ -242,5 +308,8 @@ pub fn run(cases: &[Case], threads: Option<usize>, progress: &(dyn Fn(StudyProgr
             Err(SimError::Invalid(e)) => return Err(StudyError::Invalid(e)),
         }
     }
-    Ok(out.into_iter().map(|r| r.expect("every case ran")).collect())
+    Ok(out
+        .into_iter()
+        .map(|r| r.expect("every case ran"))
+        .collect())
 }

@@ -166,9 +166,20 @@ pub fn study() -> StudySpec {
 }
 
 /// Whether the paper reports this cell as a success.
-pub fn published_success(p: &PaperResults, robot: &str, soil: &str, depth: f64, speed: f64) -> bool {
+pub fn published_success(
+    p: &PaperResults,
+    robot: &str,
+    soil: &str,
+    depth: f64,
+    speed: f64,
+) -> bool {
     let near = |a: f64, b: f64| (a - b).abs() < 1e-6;
-    !p.failures.iter().any(|f| f.robot == robot && f.soil == soil && f.depths_m.iter().any(|&d| near(d, depth)) && f.speeds_kmh.iter().any(|&v| near(v, speed)))
+    !p.failures.iter().any(|f| {
+        f.robot == robot
+            && f.soil == soil
+            && f.depths_m.iter().any(|&d| near(d, depth))
+            && f.speeds_kmh.iter().any(|&v| near(v, speed))
+    })
 }
 
 /// A cell whose success flag differs from the paper's.
@@ -201,7 +212,12 @@ pub fn matrix_differences(p: &PaperResults, results: &[CaseResult]) -> Vec<CellD
                 known: p
                     .known_differences
                     .iter()
-                    .find(|k| k.robot == c.robot && k.soil == c.soil && (k.depth_m - depth).abs() < 1e-6 && (k.speed_kmh - c.speed_kmh).abs() < 1e-6)
+                    .find(|k| {
+                        k.robot == c.robot
+                            && k.soil == c.soil
+                            && (k.depth_m - depth).abs() < 1e-6
+                            && (k.speed_kmh - c.speed_kmh).abs() < 1e-6
+                    })
                     .map(|k| k.why.clone()),
             })
         })
@@ -239,7 +255,12 @@ fn trend_row(statement: String, published: f64, tilth: Option<f64>, tol: f64) ->
     }
 }
 
-fn absolute_row(statement: String, published: f64, tilth: Option<f64>, tol_percent: f64) -> ComparisonRow {
+fn absolute_row(
+    statement: String,
+    published: f64,
+    tilth: Option<f64>,
+    tol_percent: f64,
+) -> ComparisonRow {
     let difference = tilth.map(|t| pct(published, t));
     ComparisonRow {
         statement,
@@ -252,7 +273,14 @@ fn absolute_row(statement: String, published: f64, tilth: Option<f64>, tol_perce
 }
 
 fn claim_row(statement: String, published: &str, tilth: String, holds: bool) -> ComparisonRow {
-    ComparisonRow { statement, published: published.into(), tilth, difference: None, difference_unit: String::new(), within_tolerance: holds }
+    ComparisonRow {
+        statement,
+        published: published.into(),
+        tilth,
+        difference: None,
+        difference_unit: String::new(),
+        within_tolerance: holds,
+    }
 }
 
 /// Every figure of VALIDATION.md beside tilth's value.
@@ -267,87 +295,210 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
     rows.push(claim_row(
         "success matrix (Fig. 11), cells as published".into(),
         &format!("{} of {}", results.len(), results.len()),
-        format!("{} of {} ({} known difference(s))", results.len() - diffs.len(), results.len(), diffs.len() - unexplained),
+        format!(
+            "{} of {} ({} known difference(s))",
+            results.len() - diffs.len(),
+            results.len(),
+            diffs.len() - unexplained
+        ),
         unexplained == 0,
     ));
     for t in &p.depth_trends {
         let x = factor_trend(results, "depth", Some(&t.soil), t.from_m, t.to_m);
-        rows.push(trend_row(format!("depth {:.0} → {:.0} cm, {}", 100.0 * t.from_m, 100.0 * t.to_m, soil_word(&t.soil)), t.percent, x.percent, tt));
+        rows.push(trend_row(
+            format!(
+                "depth {:.0} → {:.0} cm, {}",
+                100.0 * t.from_m,
+                100.0 * t.to_m,
+                soil_word(&t.soil)
+            ),
+            t.percent,
+            x.percent,
+            tt,
+        ));
     }
     for t in &p.speed_trends {
         let x = factor_trend(results, "speed", Some(&t.soil), t.from_kmh, t.to_kmh);
-        rows.push(trend_row(format!("speed {} → {} km/h, {}", t.from_kmh, t.to_kmh, soil_word(&t.soil)), t.percent, x.percent, tt));
+        rows.push(trend_row(
+            format!(
+                "speed {} → {} km/h, {}",
+                t.from_kmh,
+                t.to_kmh,
+                soil_word(&t.soil)
+            ),
+            t.percent,
+            x.percent,
+            tt,
+        ));
     }
     for t in &p.case_trends {
-        let change = match (wh_per_km(results, &t.robot, &t.soil, t.depth_m, t.from_kmh), wh_per_km(results, &t.robot, &t.soil, t.depth_m, t.to_kmh)) {
+        let change = match (
+            wh_per_km(results, &t.robot, &t.soil, t.depth_m, t.from_kmh),
+            wh_per_km(results, &t.robot, &t.soil, t.depth_m, t.to_kmh),
+        ) {
             (Some(a), Some(b)) => Some(pct(a, b)),
             _ => None,
         };
-        rows.push(trend_row(format!("{}, {}, {:.0} cm: {} → {} km/h", t.robot, soil_word(&t.soil), 100.0 * t.depth_m, t.from_kmh, t.to_kmh), t.percent, change, tt));
+        rows.push(trend_row(
+            format!(
+                "{}, {}, {:.0} cm: {} → {} km/h",
+                t.robot,
+                soil_word(&t.soil),
+                100.0 * t.depth_m,
+                t.from_kmh,
+                t.to_kmh
+            ),
+            t.percent,
+            change,
+            tt,
+        ));
     }
     let soils = &p.grid.soils;
     if soils.len() == 2 {
         let (x, _) = report::soil_trend(results, &soils[0], &soils[1]);
-        rows.push(trend_row(format!("{} vs {}, overall average", soil_word(&soils[1]), soil_word(&soils[0])), p.soil_trend.percent, x, tt));
+        rows.push(trend_row(
+            format!(
+                "{} vs {}, overall average",
+                soil_word(&soils[1]),
+                soil_word(&soils[0])
+            ),
+            p.soil_trend.percent,
+            x,
+            tt,
+        ));
     }
     let stats = report::statistics(results);
     for s in &p.statistics {
-        let v = stats.iter().find(|b| b.robot == s.robot && b.soil == s.soil).map(|b| match s.stat.as_str() {
-            "min" => b.min,
-            "max" => b.max,
-            _ => b.mean,
-        });
-        rows.push(absolute_row(format!("{} Wh/km, {}, {}", s.stat, s.robot, soil_word(&s.soil)), s.wh_per_km, v, ta));
+        let v = stats
+            .iter()
+            .find(|b| b.robot == s.robot && b.soil == s.soil)
+            .map(|b| match s.stat.as_str() {
+                "min" => b.min,
+                "max" => b.max,
+                _ => b.mean,
+            });
+        rows.push(absolute_row(
+            format!("{} Wh/km, {}, {}", s.stat, s.robot, soil_word(&s.soil)),
+            s.wh_per_km,
+            v,
+            ta,
+        ));
     }
     for c in &p.case_comparisons {
-        let change = match (wh_per_km(results, &c.versus, &c.soil, c.depth_m, c.speed_kmh), wh_per_km(results, &c.robot, &c.soil, c.depth_m, c.speed_kmh)) {
+        let change = match (
+            wh_per_km(results, &c.versus, &c.soil, c.depth_m, c.speed_kmh),
+            wh_per_km(results, &c.robot, &c.soil, c.depth_m, c.speed_kmh),
+        ) {
             (Some(a), Some(b)) => Some(pct(a, b)),
             _ => None,
         };
-        rows.push(trend_row(format!("{} vs {}, {}, {:.0} cm, {} km/h", c.robot, c.versus, soil_word(&c.soil), 100.0 * c.depth_m, c.speed_kmh), c.percent, change, tt));
+        rows.push(trend_row(
+            format!(
+                "{} vs {}, {}, {:.0} cm, {} km/h",
+                c.robot,
+                c.versus,
+                soil_word(&c.soil),
+                100.0 * c.depth_m,
+                c.speed_kmh
+            ),
+            c.percent,
+            change,
+            tt,
+        ));
     }
 
     // Lowest variation: AWD on both soils.
     for soil in soils {
-        let spread: Vec<(String, f64)> = stats.iter().filter(|b| &b.soil == soil && b.cases >= 6).map(|b| (b.robot.clone(), b.max - b.min)).collect();
+        let spread: Vec<(String, f64)> = stats
+            .iter()
+            .filter(|b| &b.soil == soil && b.cases >= 6)
+            .map(|b| (b.robot.clone(), b.max - b.min))
+            .collect();
         if let Some((lowest, _)) = spread.iter().min_by(|a, b| a.1.total_cmp(&b.1)) {
-            rows.push(claim_row(format!("lowest Wh/km spread (box plot), {}", soil_word(soil)), "AWD", lowest.clone(), lowest == "AWD"));
+            rows.push(claim_row(
+                format!("lowest Wh/km spread (box plot), {}", soil_word(soil)),
+                "AWD",
+                lowest.clone(),
+                lowest == "AWD",
+            ));
         }
     }
-    let spread = |robot: &str, soil: &str| stats.iter().find(|b| b.robot == robot && b.soil == soil).map(|b| b.max - b.min);
+    let spread = |robot: &str, soil: &str| {
+        stats
+            .iter()
+            .find(|b| b.robot == robot && b.soil == soil)
+            .map(|b| b.max - b.min)
+    };
     if let (Some(a), Some(b)) = (spread("RWD2", "sandy-loam"), spread("RWD1", "sandy-loam")) {
-        rows.push(claim_row("RWD2 varies less than RWD1 on sandy loam".into(), "yes", format!("spread {a:.0} vs {b:.0} Wh/km"), a < b));
+        rows.push(claim_row(
+            "RWD2 varies less than RWD1 on sandy loam".into(),
+            "yes",
+            format!("spread {a:.0} vs {b:.0} Wh/km"),
+            a < b,
+        ));
     }
 
     // Regenerative braking.
-    let regen: Vec<&CaseResult> = results.iter().filter(|c| c.outcome.regenerated_wh > 1e-4).collect();
-    let only_there = regen.iter().all(|c| c.soil == p.regeneration.only_soil && (depth_of(c) - p.regeneration.only_depth_m).abs() < 1e-6);
+    let regen: Vec<&CaseResult> = results
+        .iter()
+        .filter(|c| c.outcome.regenerated_wh > 1e-4)
+        .collect();
+    let only_there = regen.iter().all(|c| {
+        c.soil == p.regeneration.only_soil
+            && (depth_of(c) - p.regeneration.only_depth_m).abs() < 1e-6
+    });
     rows.push(claim_row(
-        format!("regenerative braking only on {} at {:.0} cm", soil_word(&p.regeneration.only_soil), 100.0 * p.regeneration.only_depth_m),
+        format!(
+            "regenerative braking only on {} at {:.0} cm",
+            soil_word(&p.regeneration.only_soil),
+            100.0 * p.regeneration.only_depth_m
+        ),
         "yes",
         format!("{} case(s) regenerate", regen.len()),
         only_there,
     ));
-    let max_regen = results.iter().max_by(|a, b| a.outcome.regenerated_wh.total_cmp(&b.outcome.regenerated_wh));
+    let max_regen = results.iter().max_by(|a, b| {
+        a.outcome
+            .regenerated_wh
+            .total_cmp(&b.outcome.regenerated_wh)
+    });
     if let Some(c) = max_regen {
         rows.push(claim_row(
             "largest regenerated energy".into(),
-            &format!("{:.3} Wh ({}, {} km/h)", p.regeneration.max_wh, p.regeneration.max_robot, p.regeneration.max_speed_kmh),
-            format!("{:.3} Wh ({}, {}, {:.0} cm, {} km/h)", c.outcome.regenerated_wh, c.robot, soil_word(&c.soil), 100.0 * depth_of(c), c.speed_kmh),
+            &format!(
+                "{:.3} Wh ({}, {} km/h)",
+                p.regeneration.max_wh, p.regeneration.max_robot, p.regeneration.max_speed_kmh
+            ),
+            format!(
+                "{:.3} Wh ({}, {}, {:.0} cm, {} km/h)",
+                c.outcome.regenerated_wh,
+                c.robot,
+                soil_word(&c.soil),
+                100.0 * depth_of(c),
+                c.speed_kmh
+            ),
             c.robot == p.regeneration.max_robot,
         ));
     }
 
     // Light workloads: RWD up to 3.5 % below AWD.
     let mut best: Option<f64> = None;
-    for c in results.iter().filter(|c| c.robot.starts_with("RWD") && (depth_of(c) - p.light_workload.depth_m).abs() < 1e-6) {
-        if let (Some(r), Some(a)) = (c.outcome.wh_per_km.filter(|_| c.outcome.success), wh_per_km(results, "AWD", &c.soil, depth_of(c), c.speed_kmh)) {
+    for c in results.iter().filter(|c| {
+        c.robot.starts_with("RWD") && (depth_of(c) - p.light_workload.depth_m).abs() < 1e-6
+    }) {
+        if let (Some(r), Some(a)) = (
+            c.outcome.wh_per_km.filter(|_| c.outcome.success),
+            wh_per_km(results, "AWD", &c.soil, depth_of(c), c.speed_kmh),
+        ) {
             let advantage = -pct(a, r);
             best = Some(best.map_or(advantage, |b: f64| b.max(advantage)));
         }
     }
     rows.push(trend_row(
-        format!("light workloads ({:.0} cm): largest RWD saving against AWD", 100.0 * p.light_workload.depth_m),
+        format!(
+            "light workloads ({:.0} cm): largest RWD saving against AWD",
+            100.0 * p.light_workload.depth_m
+        ),
         p.light_workload.max_rwd_advantage_percent,
         best,
         tt,
@@ -355,13 +506,30 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
 
     // Lowest Wh/km of each robot at 5 cm and 6 or 8 km/h.
     for robot in &p.grid.robots {
-        let lowest = results.iter().filter(|c| &c.robot == robot && c.outcome.success).min_by(|a, b| a.outcome.wh_per_km.unwrap_or(f64::INFINITY).total_cmp(&b.outcome.wh_per_km.unwrap_or(f64::INFINITY)));
+        let lowest = results
+            .iter()
+            .filter(|c| &c.robot == robot && c.outcome.success)
+            .min_by(|a, b| {
+                a.outcome
+                    .wh_per_km
+                    .unwrap_or(f64::INFINITY)
+                    .total_cmp(&b.outcome.wh_per_km.unwrap_or(f64::INFINITY))
+            });
         if let Some(c) = lowest {
-            let holds = (depth_of(c) - p.lowest.depth_m).abs() < 1e-6 && p.lowest.speeds_kmh.iter().any(|&v| (v - c.speed_kmh).abs() < 1e-6);
+            let holds = (depth_of(c) - p.lowest.depth_m).abs() < 1e-6
+                && p.lowest
+                    .speeds_kmh
+                    .iter()
+                    .any(|&v| (v - c.speed_kmh).abs() < 1e-6);
             rows.push(claim_row(
                 format!("lowest Wh/km of {robot}"),
                 "5 cm, 6 or 8 km/h",
-                format!("{:.0} cm, {} km/h, {}", 100.0 * depth_of(c), c.speed_kmh, soil_word(&c.soil)),
+                format!(
+                    "{:.0} cm, {} km/h, {}",
+                    100.0 * depth_of(c),
+                    c.speed_kmh,
+                    soil_word(&c.soil)
+                ),
                 holds,
             ));
         }
@@ -375,20 +543,55 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
 fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
     let l = &p.light_case;
     let tt = p.tolerance.trend_percentage_points;
-    let case = |robot: &str| find(results, robot, &l.soil, l.depth_m, l.speed_kmh).filter(|c| c.outcome.success);
-    let label = format!("{}, {:.0} cm, {} km/h", l.soil.trim_end_matches("-loam"), 100.0 * l.depth_m, l.speed_kmh);
+    let case = |robot: &str| {
+        find(results, robot, &l.soil, l.depth_m, l.speed_kmh).filter(|c| c.outcome.success)
+    };
+    let label = format!(
+        "{}, {:.0} cm, {} km/h",
+        l.soil.trim_end_matches("-loam"),
+        100.0 * l.depth_m,
+        l.speed_kmh
+    );
     let mut rows = Vec::new();
-    let lowest = p.grid.robots.iter().filter_map(|r| case(r).and_then(|c| c.outcome.wh_per_km).map(|w| (r.clone(), w))).min_by(|a, b| a.1.total_cmp(&b.1));
+    let lowest = p
+        .grid
+        .robots
+        .iter()
+        .filter_map(|r| {
+            case(r)
+                .and_then(|c| c.outcome.wh_per_km)
+                .map(|w| (r.clone(), w))
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1));
     if let Some((robot, _)) = lowest {
-        rows.push(claim_row(format!("lowest consumption, {label}"), &l.lowest, robot.clone(), robot == l.lowest));
+        rows.push(claim_row(
+            format!("lowest consumption, {label}"),
+            &l.lowest,
+            robot.clone(),
+            robot == l.lowest,
+        ));
     }
-    let tires = |robot: &str| case(robot).and_then(|c| c.outcome.losses_wh_per_km).map(|x| x.robot_tires);
+    let tires = |robot: &str| {
+        case(robot)
+            .and_then(|c| c.outcome.losses_wh_per_km)
+            .map(|x| x.robot_tires)
+    };
     let change = |a: Option<f64>, b: Option<f64>| match (a, b) {
         (Some(a), Some(b)) => Some(pct(a, b)),
         _ => None,
     };
-    rows.push(trend_row(format!("RWD1 vs AWD robot-tire losses, {label}"), l.rwd1_vs_awd_robot_tire_losses_percent, change(tires("AWD"), tires("RWD1")), tt));
-    rows.push(trend_row(format!("FWD1 vs FWD2 robot-tire losses, {label}"), l.fwd1_vs_fwd2_robot_tire_losses_percent, change(tires("FWD2"), tires("FWD1")), tt));
+    rows.push(trend_row(
+        format!("RWD1 vs AWD robot-tire losses, {label}"),
+        l.rwd1_vs_awd_robot_tire_losses_percent,
+        change(tires("AWD"), tires("RWD1")),
+        tt,
+    ));
+    rows.push(trend_row(
+        format!("FWD1 vs FWD2 robot-tire losses, {label}"),
+        l.fwd1_vs_fwd2_robot_tire_losses_percent,
+        change(tires("FWD2"), tires("FWD1")),
+        tt,
+    ));
     let duration = |robot: &str| case(robot).and_then(|c| c.outcome.cycle_duration_s);
     let dd = match (duration("RWD1"), duration("FWD1")) {
         (Some(a), Some(b)) => Some(b - a),
@@ -400,25 +603,70 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
         tilth: dd.map_or("–".into(), |d| format!("{d:+.1} s")),
         difference: dd.map(|d| d - l.fwd1_vs_rwd1_cycle_duration_s),
         difference_unit: "s".into(),
-        within_tolerance: dd.is_some_and(|d| d > 0.0 && (d - l.fwd1_vs_rwd1_cycle_duration_s).abs() <= 2.0),
+        within_tolerance: dd
+            .is_some_and(|d| d > 0.0 && (d - l.fwd1_vs_rwd1_cycle_duration_s).abs() <= 2.0),
     });
-    let aux = |robot: &str| case(robot).and_then(|c| Some(c.outcome.losses_wh_per_km?.auxiliary * c.outcome.main_cycle_distance_m? / 1000.0));
-    rows.push(trend_row(format!("FWD1 vs RWD1 auxiliary energy, {label}"), l.fwd1_vs_rwd1_auxiliary_percent, change(aux("RWD1"), aux("FWD1")), tt));
-    let driven_force = |robot: &str, front: bool| case(robot).and_then(|c| c.outcome.constant_speed).map(|k| if front { k.front_axle_force_x_n } else { k.rear_axle_force_x_n });
+    let aux = |robot: &str| {
+        case(robot).and_then(|c| {
+            Some(c.outcome.losses_wh_per_km?.auxiliary * c.outcome.main_cycle_distance_m? / 1000.0)
+        })
+    };
+    rows.push(trend_row(
+        format!("FWD1 vs RWD1 auxiliary energy, {label}"),
+        l.fwd1_vs_rwd1_auxiliary_percent,
+        change(aux("RWD1"), aux("FWD1")),
+        tt,
+    ));
+    let driven_force = |robot: &str, front: bool| {
+        case(robot).and_then(|c| c.outcome.constant_speed).map(|k| {
+            if front {
+                k.front_axle_force_x_n
+            } else {
+                k.rear_axle_force_x_n
+            }
+        })
+    };
     rows.push(trend_row(
         format!("FWD1 front vs RWD1 rear axle force at constant speed, {label}"),
         l.fwd1_vs_rwd1_driven_axle_force_percent,
         change(driven_force("RWD1", false), driven_force("FWD1", true)),
         2.0 * tt,
     ));
-    let power = |robot: &str, front: bool| case(robot).and_then(|c| c.outcome.constant_speed).map(|k| if front { k.motor_power_front_kw } else { k.motor_power_rear_kw });
-    rows.push(trend_row(format!("FWD1 vs RWD1 motor power at constant speed, {label}"), l.fwd1_vs_rwd1_motor_power_percent, change(power("RWD1", false), power("FWD1", true)), tt));
+    let power = |robot: &str, front: bool| {
+        case(robot).and_then(|c| c.outcome.constant_speed).map(|k| {
+            if front {
+                k.motor_power_front_kw
+            } else {
+                k.motor_power_rear_kw
+            }
+        })
+    };
+    rows.push(trend_row(
+        format!("FWD1 vs RWD1 motor power at constant speed, {label}"),
+        l.fwd1_vs_rwd1_motor_power_percent,
+        change(power("RWD1", false), power("FWD1", true)),
+        tt,
+    ));
     for (robot, share) in &l.robot_tire_share_percent {
-        let tilth = case(robot).and_then(|c| c.outcome.losses_wh_per_km).map(|x| {
-            let all = x.robot_tires + x.harrow_tires + x.tines + x.motor + x.drivetrain + x.brakes + x.battery + x.auxiliary;
-            100.0 * x.robot_tires / all
-        });
-        let mut row = trend_row(format!("{robot} robot-tire share of all losses, {label}"), *share, tilth, tt);
+        let tilth = case(robot)
+            .and_then(|c| c.outcome.losses_wh_per_km)
+            .map(|x| {
+                let all = x.robot_tires
+                    + x.harrow_tires
+                    + x.tines
+                    + x.motor
+                    + x.drivetrain
+                    + x.brakes
+                    + x.battery
+                    + x.auxiliary;
+                100.0 * x.robot_tires / all
+            });
+        let mut row = trend_row(
+            format!("{robot} robot-tire share of all losses, {label}"),
+            *share,
+            tilth,
+            tt,
+        );
         row.published = format!("{share:.1} %");
         row.tilth = tilth.map_or("–".into(), |t| format!("{t:.1} %"));
         rows.push(row);
@@ -427,10 +675,28 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
 }
 
 pub fn comparison_markdown(rows: &[ComparisonRow]) -> String {
-    let mut s = String::from("\n| statement | published | tilth | difference | within tolerance |\n|---|---|---|---|---|\n");
+    let mut s = String::from(
+        "\n| statement | published | tilth | difference | within tolerance |\n|---|---|---|---|---|\n",
+    );
     for r in rows {
-        let diff = r.difference.map_or(String::new(), |d| format!("{d:+.1} {}", if r.difference_unit == "percentage points" { "pp" } else { &r.difference_unit }));
-        s.push_str(&format!("| {} | {} | {} | {} | {} |\n", r.statement, r.published, r.tilth, diff, if r.within_tolerance { "yes" } else { "**no**" }));
+        let diff = r.difference.map_or(String::new(), |d| {
+            format!(
+                "{d:+.1} {}",
+                if r.difference_unit == "percentage points" {
+                    "pp"
+                } else {
+                    &r.difference_unit
+                }
+            )
+        });
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} |\n",
+            r.statement,
+            r.published,
+            r.tilth,
+            diff,
+            if r.within_tolerance { "yes" } else { "**no**" }
+        ));
     }
     s
 }

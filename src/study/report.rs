@@ -90,12 +90,28 @@ fn same(a: f64, b: f64) -> bool {
 }
 
 /// Successful Wh/km of the case with these labels, if any.
-pub fn wh_per_km(results: &[CaseResult], robot: &str, soil: &str, depth: f64, speed: f64) -> Option<f64> {
-    find(results, robot, soil, depth, speed).filter(|c| c.outcome.success).and_then(|c| c.outcome.wh_per_km)
+pub fn wh_per_km(
+    results: &[CaseResult],
+    robot: &str,
+    soil: &str,
+    depth: f64,
+    speed: f64,
+) -> Option<f64> {
+    find(results, robot, soil, depth, speed)
+        .filter(|c| c.outcome.success)
+        .and_then(|c| c.outcome.wh_per_km)
 }
 
-pub fn find<'a>(results: &'a [CaseResult], robot: &str, soil: &str, depth: f64, speed: f64) -> Option<&'a CaseResult> {
-    results.iter().find(|c| c.robot == robot && c.soil == soil && same(depth_of(c), depth) && same(c.speed_kmh, speed))
+pub fn find<'a>(
+    results: &'a [CaseResult],
+    robot: &str,
+    soil: &str,
+    depth: f64,
+    speed: f64,
+) -> Option<&'a CaseResult> {
+    results.iter().find(|c| {
+        c.robot == robot && c.soil == soil && same(depth_of(c), depth) && same(c.speed_kmh, speed)
+    })
 }
 
 pub fn matrices(results: &[CaseResult]) -> Vec<Matrix> {
@@ -121,7 +137,13 @@ pub fn matrices(results: &[CaseResult]) -> Vec<Matrix> {
                 })
                 .collect();
             if cells.iter().flatten().any(Option::is_some) {
-                out.push(Matrix { robot: robot.clone(), soil: soil.clone(), depths_m: depths.clone(), speeds_kmh: speeds.clone(), cells });
+                out.push(Matrix {
+                    robot: robot.clone(),
+                    soil: soil.clone(),
+                    depths_m: depths.clone(),
+                    speeds_kmh: speeds.clone(),
+                    cells,
+                });
             }
         }
     }
@@ -165,13 +187,21 @@ pub fn statistics(results: &[CaseResult]) -> Vec<BoxStats> {
 
 /// Mean percentage change over pairs (from, to) that both exist.
 fn mean_change(pairs: impl Iterator<Item = (Option<f64>, Option<f64>)>) -> (Option<f64>, usize) {
-    let changes: Vec<f64> = pairs.filter_map(|(a, b)| Some(100.0 * (b? - a?) / a?)).collect();
+    let changes: Vec<f64> = pairs
+        .filter_map(|(a, b)| Some(100.0 * (b? - a?) / a?))
+        .collect();
     let n = changes.len();
     ((n > 0).then(|| changes.iter().sum::<f64>() / n as f64), n)
 }
 
 /// Average change of Wh/km from `from` to `to` of one factor ("depth" or "speed") on a soil.
-pub fn factor_trend(results: &[CaseResult], factor: &str, soil: Option<&str>, from: f64, to: f64) -> Trend {
+pub fn factor_trend(
+    results: &[CaseResult],
+    factor: &str,
+    soil: Option<&str>,
+    from: f64,
+    to: f64,
+) -> Trend {
     let robots = unique_names(results.iter().map(|c| c.robot.as_str()));
     let soils: Vec<String> = match soil {
         Some(s) => vec![s.to_owned()],
@@ -185,27 +215,42 @@ pub fn factor_trend(results: &[CaseResult], factor: &str, soil: Option<&str>, fr
             match factor {
                 "depth" => {
                     for &v in &speeds {
-                        pairs.push((wh_per_km(results, r, s, from, v), wh_per_km(results, r, s, to, v)));
+                        pairs.push((
+                            wh_per_km(results, r, s, from, v),
+                            wh_per_km(results, r, s, to, v),
+                        ));
                     }
                 }
                 _ => {
                     for &d in &depths {
-                        pairs.push((wh_per_km(results, r, s, d, from), wh_per_km(results, r, s, d, to)));
+                        pairs.push((
+                            wh_per_km(results, r, s, d, from),
+                            wh_per_km(results, r, s, d, to),
+                        ));
                     }
                 }
             }
         }
     }
     let (percent, n) = mean_change(pairs.into_iter());
-    Trend { factor: factor.to_owned(), soil: soil.map(str::to_owned), from, to, percent, pairs: n }
+    Trend {
+        factor: factor.to_owned(),
+        soil: soil.map(str::to_owned),
+        from,
+        to,
+        percent,
+        pairs: n,
+    }
 }
 
 /// Average change from one soil to another over all robot/depth/speed pairs.
 pub fn soil_trend(results: &[CaseResult], from: &str, to: &str) -> (Option<f64>, usize) {
-    let pairs = results
-        .iter()
-        .filter(|c| c.soil == from)
-        .map(|c| (c.outcome.wh_per_km.filter(|_| c.outcome.success), wh_per_km(results, &c.robot, to, depth_of(c), c.speed_kmh)));
+    let pairs = results.iter().filter(|c| c.soil == from).map(|c| {
+        (
+            c.outcome.wh_per_km.filter(|_| c.outcome.success),
+            wh_per_km(results, &c.robot, to, depth_of(c), c.speed_kmh),
+        )
+    });
     mean_change(pairs)
 }
 
@@ -229,8 +274,13 @@ pub fn trends(results: &[CaseResult]) -> Vec<Trend> {
 pub fn ranges(results: &[CaseResult]) -> Vec<Range> {
     let mut out = Vec::new();
     for soil in unique_names(results.iter().map(|c| c.soil.as_str())) {
-        let ok: Vec<&CaseResult> = results.iter().filter(|c| c.soil == soil && c.outcome.success).collect();
-        let values = |f: &dyn Fn(&CaseResult) -> Option<f64>| -> Vec<f64> { ok.iter().filter_map(|c| f(c)).collect() };
+        let ok: Vec<&CaseResult> = results
+            .iter()
+            .filter(|c| c.soil == soil && c.outcome.success)
+            .collect();
+        let values = |f: &dyn Fn(&CaseResult) -> Option<f64>| -> Vec<f64> {
+            ok.iter().filter_map(|c| f(c)).collect()
+        };
         let per_ha = values(&|c| c.outcome.kwh_per_ha);
         let per_charge = values(&|c| c.outcome.ha_per_charge);
         if per_ha.is_empty() {
@@ -238,7 +288,13 @@ pub fn ranges(results: &[CaseResult]) -> Vec<Range> {
         }
         let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
         let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        out.push(Range { soil, kwh_per_ha_min: min(&per_ha), kwh_per_ha_max: max(&per_ha), ha_per_charge_min: min(&per_charge), ha_per_charge_max: max(&per_charge) });
+        out.push(Range {
+            soil,
+            kwh_per_ha_min: min(&per_ha),
+            kwh_per_ha_max: max(&per_ha),
+            ha_per_charge_min: min(&per_charge),
+            ha_per_charge_max: max(&per_charge),
+        });
     }
     out
 }
@@ -260,7 +316,10 @@ fn reason_word(r: Option<FailureReason>) -> &'static str {
 pub fn matrices_markdown(ms: &[Matrix]) -> String {
     let mut s = String::new();
     for m in ms {
-        s.push_str(&format!("\n**{} on {}** (Wh/km; rows: depth, columns: target speed)\n\n| depth |", m.robot, m.soil));
+        s.push_str(&format!(
+            "\n**{} on {}** (Wh/km; rows: depth, columns: target speed)\n\n| depth |",
+            m.robot, m.soil
+        ));
         for v in &m.speeds_kmh {
             s.push_str(&format!(" {v} km/h |"));
         }
@@ -271,7 +330,9 @@ pub fn matrices_markdown(ms: &[Matrix]) -> String {
             s.push_str(&format!("| {:.0} cm |", 100.0 * d));
             for cell in row {
                 match cell {
-                    Some(c) if c.success => s.push_str(&format!(" {:.0} |", c.wh_per_km.unwrap_or(f64::NAN))),
+                    Some(c) if c.success => {
+                        s.push_str(&format!(" {:.0} |", c.wh_per_km.unwrap_or(f64::NAN)))
+                    }
                     Some(c) => s.push_str(&format!(" ✗ {} |", reason_word(c.failure_reason))),
                     None => s.push_str(" – |"),
                 }
@@ -283,7 +344,9 @@ pub fn matrices_markdown(ms: &[Matrix]) -> String {
 }
 
 pub fn statistics_markdown(st: &[BoxStats]) -> String {
-    let mut s = String::from("\n| robot | soil | cases | min | q1 | median | q3 | mean | max |\n|---|---|---|---|---|---|---|---|---|\n");
+    let mut s = String::from(
+        "\n| robot | soil | cases | min | q1 | median | q3 | mean | max |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
     for b in st {
         s.push_str(&format!(
             "| {} | {} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |\n",
@@ -294,9 +357,17 @@ pub fn statistics_markdown(st: &[BoxStats]) -> String {
 }
 
 pub fn trends_markdown(t: &[Trend]) -> String {
-    let mut s = String::from("\n| factor | soil | from | to | average change | pairs |\n|---|---|---|---|---|---|\n");
+    let mut s = String::from(
+        "\n| factor | soil | from | to | average change | pairs |\n|---|---|---|---|---|---|\n",
+    );
     for x in t {
-        let unit = |v: f64| if x.factor == "depth" { format!("{:.0} cm", 100.0 * v) } else { format!("{v} km/h") };
+        let unit = |v: f64| {
+            if x.factor == "depth" {
+                format!("{:.0} cm", 100.0 * v)
+            } else {
+                format!("{v} km/h")
+            }
+        };
         s.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} |\n",
             x.factor,
@@ -313,7 +384,10 @@ pub fn trends_markdown(t: &[Trend]) -> String {
 pub fn ranges_markdown(r: &[Range]) -> String {
     let mut s = String::from("\n| soil | kWh/ha | ha per charge |\n|---|---|---|\n");
     for x in r {
-        s.push_str(&format!("| {} | {:.2} – {:.2} | {:.2} – {:.2} |\n", x.soil, x.kwh_per_ha_min, x.kwh_per_ha_max, x.ha_per_charge_min, x.ha_per_charge_max));
+        s.push_str(&format!(
+            "| {} | {:.2} – {:.2} | {:.2} – {:.2} |\n",
+            x.soil, x.kwh_per_ha_min, x.kwh_per_ha_max, x.ha_per_charge_min, x.ha_per_charge_max
+        ));
     }
     s
 }
