@@ -666,6 +666,7 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
     let matrices = report::matrices(&results);
     let statistics = report::statistics(&results);
     let trends = report::trends(&results);
+    let soil_trends = report::soil_trends(&results);
     let ranges = report::ranges(&results);
     let published = (a.paper || a.compare).then(paper::published);
     let comparison = published.as_ref().map(|p| paper::compare(p, &results));
@@ -686,6 +687,7 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
     md.push_str(&report::statistics_markdown(&statistics));
     md.push_str("\n## Trends\n");
     md.push_str(&report::trends_markdown(&trends));
+    md.push_str(&report::soil_trends_markdown(&soil_trends));
     md.push_str("\n## kWh/ha and hectares per charge\n");
     md.push_str(&report::ranges_markdown(&ranges));
     if let (Some(p), Some(rows)) = (&published, &comparison) {
@@ -732,6 +734,7 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
             "matrices": matrices,
             "statistics": statistics,
             "trends": trends,
+            "soil_trends": soil_trends,
             "ranges": ranges,
             "comparison": comparison,
             "matrix_differences": differences,

@@ -54,6 +54,29 @@ pub struct Trend {
     pub pairs: usize,
 }
 
+/// The average change of Wh/km from one soil to another, over the robot/depth/speed pairs that
+/// succeed on both.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SoilTrend {
+    pub from: String,
+    pub to: String,
+    pub percent: Option<f64>,
+    pub pairs: usize,
+}
+
+/// Each soil against the first one.
+pub fn soil_trends(results: &[CaseResult]) -> Vec<SoilTrend> {
+    let soils = unique_names(results.iter().map(|c| c.soil.as_str()));
+    soils
+        .iter()
+        .skip(1)
+        .map(|to| {
+            let (percent, pairs) = soil_trend(results, &soils[0], to);
+            SoilTrend { from: soils[0].clone(), to: to.clone(), percent, pairs }
+        })
+        .collect()
+}
+
 /// kWh/ha and hectares-per-charge ranges over the successful cases of a soil.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Range {
@@ -374,6 +397,20 @@ pub fn trends_markdown(t: &[Trend]) -> String {
             x.soil.as_deref().unwrap_or("both"),
             unit(x.from),
             unit(x.to),
+            x.percent.map_or("–".to_owned(), |p| format!("{p:+.1} %")),
+            x.pairs
+        ));
+    }
+    s
+}
+
+pub fn soil_trends_markdown(t: &[SoilTrend]) -> String {
+    let mut s = String::new();
+    for x in t {
+        s.push_str(&format!(
+            "\n{} against {}: {} average change over {} pairs.\n",
+            x.to,
+            x.from,
             x.percent.map_or("–".to_owned(), |p| format!("{p:+.1} %")),
             x.pairs
         ));
