@@ -428,3 +428,78 @@ pub fn ranges_markdown(r: &[Range]) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::Outcome;
+    use crate::sim::calibrate::Effort;
+
+    fn case(robot: &str, soil: &str, depth: f64, speed: f64, wh: Option<f64>) -> CaseResult {
+        CaseResult {
+            robot: robot.into(),
+            soil: soil.into(),
+            target_depth_m: Some(depth),
+            speed_kmh: speed,
+            set_depth_m: depth - 0.03,
+            calibration: Effort::default(),
+            wall_time_s: 0.0,
+            outcome: Outcome {
+                success: wh.is_some(),
+                failure_reason: wh.is_none().then_some(FailureReason::TractionLimited),
+                failure_detail: None,
+                wh_per_km: wh.or(Some(9999.0)),
+                kwh_per_ha: wh.map(|w| w / 130.0),
+                ha_per_charge: wh.map(|w| 17.3 / (w / 130.0)),
+                time_to_target_s: None,
+                cycle_duration_s: None,
+                main_cycle_energy_wh: None,
+                main_cycle_distance_m: None,
+                regenerated_wh: 0.0,
+                losses_wh_per_km: None,
+                mechanical_energy_change_wh: None,
+                energy_balance_residual: None,
+                peak_speed_kmh: None,
+                constant_speed: None,
+                simulated_time_s: 0.0,
+                p_gain: 5.0,
+                model_version: String::new(),
+                series: None,
+            },
+        }
+    }
+
+    #[test]
+    fn quartiles_interpolate_between_order_statistics() {
+        // 1, 2, 3, 4: q1 at position 0.75 → 1.75, median 2.5, q3 3.25.
+        let v = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!((quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75)), (1.75, 2.5, 3.25));
+    }
+
+    #[test]
+    fn trends_average_the_pairs_that_both_succeed() {
+        let r = vec![
+            case("A", "s", 0.05, 4.0, Some(500.0)),
+            case("A", "s", 0.10, 4.0, Some(600.0)), // +20 %
+            case("A", "s", 0.05, 8.0, Some(400.0)),
+            case("A", "s", 0.10, 8.0, Some(440.0)), // +10 %
+            case("B", "s", 0.05, 4.0, Some(500.0)),
+            case("B", "s", 0.10, 4.0, None), // failed: not a pair
+        ];
+        let t = factor_trend(&r, "depth", Some("s"), 0.05, 0.10);
+        assert_eq!(t.pairs, 2);
+        assert!((t.percent.unwrap() - 15.0).abs() < 1e-12);
+        let v = factor_trend(&r, "speed", Some("s"), 4.0, 8.0);
+        // A at 5 cm: −20 %, A at 10 cm: −26.67 %; B has no 8 km/h case.
+        assert_eq!(v.pairs, 2);
+        assert!((v.percent.unwrap() - (-20.0 - 80.0 / 3.0) / 2.0).abs() < 1e-9);
+        let m = matrices(&r);
+        let b = m.iter().find(|m| m.robot == "B").unwrap();
+        assert!(!b.cells[1][0].as_ref().unwrap().success);
+        assert_eq!(b.cells[1][0].as_ref().unwrap().wh_per_km, None, "failed cells carry no Wh/km");
+        assert!(b.cells[0][1].is_none(), "B has no 8 km/h case");
+        let st = statistics(&r);
+        let a = st.iter().find(|s| s.robot == "A").unwrap();
+        assert_eq!((a.cases, a.min, a.max, a.mean), (4, 400.0, 600.0, 485.0));
+    }
+}
