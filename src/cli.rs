@@ -24,7 +24,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Simulate one scenario and print its energy use and whether the robot did the job.
-    Run(RunArgs),
+    Run(Box<RunArgs>),
     /// Single-wheel test rig: sinkage, force and torque against slip at a fixed vertical load.
     Wheel(WheelArgs),
     /// List the built-in presets (robots, soils, implements, cycles, whole scenarios).
@@ -168,7 +168,7 @@ impl<E: std::fmt::Display> From<E> for Failure {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run(a) => run(a),
+        Command::Run(a) => run(*a),
         Command::Wheel(a) => wheel(a),
         Command::Presets(a) => list_presets(a),
         Command::Study(a) => study(a),
@@ -301,13 +301,13 @@ fn run(a: RunArgs) -> Result<ExitCode, Failure> {
     if let GainChoice::Fixed(g) = a.p_gain {
         scenario.controller.p_gain = g;
     }
-    if let Some(t) = a.tine_depth_m {
-        if !(t.is_finite() && (0.0..=0.4).contains(&t)) {
-            return Err(Failure(
-                format!("--tine-depth-m: must be between 0 and 0.4 m, got {t}"),
-                2,
-            ));
-        }
+    if let Some(t) = a.tine_depth_m
+        && !(t.is_finite() && (0.0..=0.4).contains(&t))
+    {
+        return Err(Failure(
+            format!("--tine-depth-m: must be between 0 and 0.4 m, got {t}"),
+            2,
+        ));
     }
     scenario.validate().map_err(|e| Failure(e.to_string(), 2))?;
     let depth = a.tine_depth_m.map_or(DepthChoice::Set, DepthChoice::Target);

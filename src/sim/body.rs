@@ -35,10 +35,10 @@ impl AxleForces {
     }
 }
 
-/// Where a stress resultant acts on a wheel with bottom point `bottom` (MODEL §4.9).
+/// Where a stress resultant acts on a wheel with bottom point `bottom`, for the application
+/// angle's `(sin ψ, cos ψ)` (MODEL §4.9).
 #[inline]
-pub fn application_point(bottom: Vec2, radius: f64, psi: f64) -> Vec2 {
-    let (s, c) = psi.sin_cos();
+pub fn application_point(bottom: Vec2, radius: f64, (s, c): (f64, f64)) -> Vec2 {
     Vec2::new(bottom.x + radius * s, bottom.z + radius - radius * c)
 }
 
@@ -53,8 +53,8 @@ pub fn robot_axle(tire: &ContactForces, bottom: Vec2, radius: f64, damping: f64)
         tau_x: 2.0 * tire.f_tau_x,
         sigma_z: sz - damping * share(sz),
         tau_z: tz - damping * share(tz),
-        sigma_point: application_point(bottom, radius, tire.psi_sigma),
-        tau_point: application_point(bottom, radius, tire.psi_tau),
+        sigma_point: application_point(bottom, radius, tire.psi_sigma_sin_cos),
+        tau_point: application_point(bottom, radius, tire.psi_tau_sin_cos),
     }
 }
 
@@ -65,8 +65,8 @@ pub fn harrow_axle(tire: &ContactForces, bottom: Vec2, radius: f64, damping: f64
         tau_x: 2.0 * tire.f_tau_x,
         sigma_z: 2.0 * tire.f_sigma_z - damping,
         tau_z: 2.0 * tire.f_tau_z,
-        sigma_point: application_point(bottom, radius, tire.psi_sigma),
-        tau_point: application_point(bottom, radius, tire.psi_tau),
+        sigma_point: application_point(bottom, radius, tire.psi_sigma_sin_cos),
+        tau_point: application_point(bottom, radius, tire.psi_tau_sin_cos),
     }
 }
 

@@ -213,8 +213,8 @@ fn search_gain(
         let mut found = None;
         // A robot that cannot get going at one gain does not at a higher one either.
         if reason != Some(FailureReason::DidNotMove) {
-            for i in start_index + 1..GAIN_LADDER.len() {
-                let (ok, reason) = reached(m, GAIN_LADDER[i], effort)?;
+            for (i, &g) in GAIN_LADDER.iter().enumerate().skip(start_index + 1) {
+                let (ok, reason) = reached(m, g, effort)?;
                 if ok {
                     found = Some(i);
                     break;

@@ -9,7 +9,7 @@ use super::outcome::Sample;
 use super::powertrain::AxleState;
 use super::scenario::Drive;
 use super::terrain::{ExitPoint, OffGrid, Terrain};
-use super::tine::{TineForce, TineSoil, draft_force};
+use super::tine::{TineAngles, TineForce, TineSoil, draft_force_with};
 use super::wheel_soil::{
     ContactForces, TireInstance, apply_low_speed_rules, contact_forces, slip_ratio,
 };
@@ -164,10 +164,11 @@ fn row_force(
 ) -> TineForce {
     let (tines, rut_tines) = (row.tines, row.rut_tines);
     let g = G;
-    let normal = draft_force(
+    let angles = TineAngles::new(angle, &m.tine_soil);
+    let normal = draft_force_with(
+        &angles,
         depth,
         speed,
-        angle,
         m.tine_width,
         m.tine_length,
         &m.tine_soil,
@@ -177,10 +178,10 @@ fn row_force(
         cohesion_pa: rut_cohesion,
         ..m.tine_soil
     };
-    let rut = draft_force(
+    let rut = draft_force_with(
+        &angles,
         rut_depth,
         speed,
-        angle,
         m.tine_width,
         m.tine_length,
         &rut_soil,

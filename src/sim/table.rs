@@ -7,6 +7,8 @@
 #[derive(Debug, Clone, PartialEq)]
 struct Breaks {
     x: Vec<f64>,
+    /// 1/(x_{i+1} − x_i) of each segment.
+    inv_width: Vec<f64>,
     bucket_start: Vec<usize>,
     inv_bucket: f64,
 }
@@ -25,8 +27,10 @@ impl Breaks {
                     .min(n - 2)
             })
             .collect();
+        let inv_width = x.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
         Breaks {
             x,
+            inv_width,
             bucket_start,
             inv_bucket,
         }
@@ -46,6 +50,13 @@ impl Breaks {
             i += 1;
         }
         i
+    }
+
+    /// The segment `i` for `x` and the position t = (x − x_i)/(x_{i+1} − x_i) in it.
+    #[inline]
+    fn locate(&self, x: f64) -> (usize, f64) {
+        let i = self.segment(x);
+        (i, (x - self.x[i]) * self.inv_width[i])
     }
 }
 
@@ -67,9 +78,7 @@ impl Table1 {
 
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
-        let i = self.x.segment(x);
-        let xs = &self.x.x;
-        let t = (x - xs[i]) / (xs[i + 1] - xs[i]);
+        let (i, t) = self.x.locate(x);
         self.y[i] + t * (self.y[i + 1] - self.y[i])
     }
 
@@ -106,12 +115,9 @@ impl Table2 {
 
     #[inline]
     pub fn eval(&self, x: f64, y: f64) -> f64 {
-        let i = self.x.segment(x);
-        let j = self.y.segment(y);
-        let (xs, ys) = (&self.x.x, &self.y.x);
-        let tx = (x - xs[i]) / (xs[i + 1] - xs[i]);
-        let ty = (y - ys[j]) / (ys[j + 1] - ys[j]);
-        let n = ys.len();
+        let (i, tx) = self.x.locate(x);
+        let (j, ty) = self.y.locate(y);
+        let n = self.y.x.len();
         let z00 = self.z[i * n + j];
         let z01 = self.z[i * n + j + 1];
         let z10 = self.z[(i + 1) * n + j];

@@ -86,7 +86,7 @@ pub enum Quadrature {
 }
 
 /// Stress resultants of one tire (MODEL §4.8–4.9).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactForces {
     /// Reaction torque T [N·m], positive when it opposes forward rotation.
     pub torque_nm: f64,
@@ -97,6 +97,26 @@ pub struct ContactForces {
     /// Application angles ψ_σ, ψ_τ [rad].
     pub psi_sigma: f64,
     pub psi_tau: f64,
+    /// (sin ψ_σ, cos ψ_σ) and (sin ψ_τ, cos ψ_τ), for the application points.
+    pub psi_sigma_sin_cos: (f64, f64),
+    pub psi_tau_sin_cos: (f64, f64),
+}
+
+impl Default for ContactForces {
+    /// No contact: zero forces, ψ = 0.
+    fn default() -> Self {
+        ContactForces {
+            torque_nm: 0.0,
+            f_sigma_z: 0.0,
+            f_sigma_x: 0.0,
+            f_tau_z: 0.0,
+            f_tau_x: 0.0,
+            psi_sigma: 0.0,
+            psi_tau: 0.0,
+            psi_sigma_sin_cos: (0.0, 1.0),
+            psi_tau_sin_cos: (0.0, 1.0),
+        }
+    }
 }
 
 /// Contact angles and stress-profile shape at one (sinkage, slip) state.
@@ -108,7 +128,10 @@ struct Profile {
     /// Blend weight C_0 of the slip/skid versions (1 = pure slip).
     c_blend: f64,
     n: f64,
-    stiffness: f64,
+    /// The stiffness prefactor K = (c·k_c + b·γ_s·k_φ)·(R/b)^n as its two factors, so that
+    /// σ = (c·k_c + b·γ_s·k_φ)·(R·base/b)^n takes one power per node and none per profile.
+    modulus: f64,
+    radius_over_b: f64,
     abs_slip: f64,
     slip: f64,
     k_v: f64,
@@ -167,9 +190,9 @@ impl Profile {
         let contact_length = (entry_angle - exit_angle) * radius;
         let b = width.min(contact_length);
         let n = k.n0 + k.n1 * abs_slip;
-        let stiffness = (soil.cohesion_pa * soil.cohesive_modulus
-            + b * soil.unit_weight_n_m3 * soil.frictional_modulus)
-            * (n * (radius / b).ln()).exp();
+        let modulus = soil.cohesion_pa * soil.cohesive_modulus
+            + b * soil.unit_weight_n_m3 * soil.frictional_modulus;
+        let radius_over_b = radius / b;
         let (sin_e, cos_e) = entry_angle.sin_cos();
         let sin_m = theta_m.sin();
         // MODEL §4.7: K_v of the skid shear displacement.
@@ -181,7 +204,8 @@ impl Profile {
             theta_m,
             c_blend,
             n,
-            stiffness,
+            modulus,
+            radius_over_b,
             abs_slip,
             slip,
             k_v,
@@ -192,30 +216,16 @@ impl Profile {
         }
     }
 
-    /// Normal stress σ = K·base^n for base = cos(ϑ or its rear-region image) − cos ϑ_e (MODEL §4.6).
+    /// Normal stress σ = K·base^n for base = cos(ϑ or its rear-region image) − cos ϑ_e
+    /// (MODEL §4.5–4.6).
     #[inline]
     fn stress_from_base(&self, base: f64) -> f64 {
         // Round-off can leave `base` a hair below zero at ϑ_e; the stress there is zero.
         if base <= 0.0 {
             0.0
         } else {
-            self.stiffness * (self.n * base.ln()).exp()
+            self.modulus * (self.n * (self.radius_over_b * base).ln()).exp()
         }
-    }
-
-    /// Normal stress σ(ϑ) (MODEL §4.6); `cos_t` = cos ϑ.
-    #[inline]
-    fn normal_stress(&self, theta: f64, cos_t: f64) -> f64 {
-        let base = if theta >= self.theta_m {
-            cos_t - self.cos_e
-        } else {
-            // The rear region maps [ϑ_b, ϑ_m] linearly onto [ϑ_e, ϑ_m].
-            let image = self.entry_angle
-                - (theta - self.exit_angle) / (self.theta_m - self.exit_angle)
-                    * (self.entry_angle - self.theta_m);
-            image.cos() - self.cos_e
-        };
-        self.stress_from_base(base)
     }
 
     /// Shear displacement j(ϑ) (MODEL §4.7); `sin_t` = sin ϑ.
@@ -241,20 +251,59 @@ impl Profile {
         }
     }
 
-    /// Shear stress τ(ϑ) for normal stress σ (MODEL §4.8).
-    #[inline]
-    fn shear_stress(
+    /// Adds the nodes of `block` to the five integrals of MODEL §4.8, with the shear stress
+    /// τ = clamp(τ_max·(1 − e^(−j/k)), −|τ_max|, |τ_max|) and τ_max = c + σ·tan φ.
+    #[allow(clippy::needless_range_loop)] // parallel arrays read clearest by index
+    fn accumulate(
         &self,
-        theta: f64,
-        sin_t: f64,
-        sigma: f64,
+        block: &Block,
+        sums: &mut Sums,
         radius: f64,
         soil: &ContactSoil,
         k: &TireConstants,
-    ) -> f64 {
-        let tau_max = soil.cohesion_pa + sigma * self.tan_phi;
-        let j = self.shear_displacement(theta, sin_t, radius, k);
-        (tau_max * (1.0 - (-j / soil.shear_modulus_m).exp())).clamp(-tau_max.abs(), tau_max.abs())
+    ) {
+        let n = block.len;
+        let inv_k = 1.0 / soil.shear_modulus_m;
+        let mut decay = [0.0; BLOCK];
+        for i in 0..n {
+            let j = self.shear_displacement(block.theta[i], block.sin[i], radius, k);
+            decay[i] = (-j * inv_k).exp();
+        }
+        for i in 0..n {
+            let sigma = block.sigma[i];
+            let tau_max = soil.cohesion_pa + sigma * self.tan_phi;
+            let tau = (tau_max * (1.0 - decay[i])).clamp(-tau_max.abs(), tau_max.abs());
+            sums.add(block.weight[i], sigma, tau, block.sin[i], block.cos[i]);
+        }
+    }
+}
+
+/// Quadrature nodes are evaluated in blocks of up to this many (the 2 × 6 Gauss nodes make one):
+/// each transcendental function then runs over a whole block back to back, and the arithmetic
+/// in plain loops, which is faster than one node at a time.
+const BLOCK: usize = 12;
+
+/// One block of quadrature nodes: angle ϑ, sin ϑ, cos ϑ, normal stress σ and weight.
+struct Block {
+    len: usize,
+    theta: [f64; BLOCK],
+    sin: [f64; BLOCK],
+    cos: [f64; BLOCK],
+    sigma: [f64; BLOCK],
+    weight: [f64; BLOCK],
+}
+
+impl Block {
+    fn new(len: usize) -> Self {
+        debug_assert!(len <= BLOCK);
+        Block {
+            len,
+            theta: [0.0; BLOCK],
+            sin: [0.0; BLOCK],
+            cos: [0.0; BLOCK],
+            sigma: [0.0; BLOCK],
+            weight: [0.0; BLOCK],
+        }
     }
 }
 
@@ -339,10 +388,40 @@ impl Rule {
     }
 }
 
+/// sin and cos of equally spaced angles ϑ_0 + i·Δ, advanced with the angle-addition formulas
+/// (the trapezoid points of MODEL §4.4 and the rear-region images of §4.6) instead of a
+/// sin/cos call per point. The round-off grows slowly with the number of steps: about 1e-15
+/// over the ~100 points of the reference rule, 6e-12 over 180 000 (2000 per degree, 90°).
+struct Rotor {
+    sin: f64,
+    cos: f64,
+    step_sin: f64,
+    step_cos: f64,
+}
+
+impl Rotor {
+    fn new(sin: f64, cos: f64, step: f64) -> Self {
+        let (step_sin, step_cos) = step.sin_cos();
+        Rotor {
+            sin,
+            cos,
+            step_sin,
+            step_cos,
+        }
+    }
+
+    #[inline]
+    fn advance(&mut self) {
+        let (s, c) = (self.sin, self.cos);
+        self.sin = s * self.step_cos + c * self.step_sin;
+        self.cos = c * self.step_cos - s * self.step_sin;
+    }
+}
+
 /// Stress resultants of one tire at sinkage coordinate `h` (negative = in the soil) and slip
 /// `slip` (MODEL §4.1–4.9, without the post-processing rules of §4.10).
 /// `speed` is the robot CoG speed, used only for the low-speed scaling of the angles (§4.9).
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 pub fn contact_forces(
     h: f64,
     slip: f64,
@@ -365,40 +444,65 @@ pub fn contact_forces(
             let n_points =
                 ((points_per_degree * (p.entry_angle - p.exit_angle) / DEG).ceil() as usize).max(2);
             let step = (p.entry_angle - p.exit_angle) / (n_points - 1) as f64;
-            for i in 0..n_points {
-                // MATLAB linspace: the last point is exactly ϑ_e.
-                let theta = if i + 1 == n_points {
-                    p.entry_angle
-                } else {
-                    p.exit_angle + step * i as f64
-                };
-                let weight = if i == 0 || i + 1 == n_points {
-                    0.5 * step
-                } else {
-                    step
-                };
-                let (sin_t, cos_t) = theta.sin_cos();
-                let sigma = p.normal_stress(theta, cos_t);
-                let tau = p.shear_stress(theta, sin_t, sigma, radius, soil, k);
-                sums.add(weight, sigma, tau, sin_t, cos_t);
+            let (sin_b, cos_b) = p.exit_angle.sin_cos();
+            let mut point = Rotor::new(sin_b, cos_b, step);
+            // MODEL §4.6: the rear region maps [ϑ_b, ϑ_m] linearly onto [ϑ_e, ϑ_m], so the
+            // images of the equally spaced points are equally spaced too, from ϑ_e downwards.
+            let image_step = -step * (p.entry_angle - p.theta_m) / (p.theta_m - p.exit_angle);
+            let mut image = Rotor::new(p.sin_e, p.cos_e, image_step);
+            for start in (0..n_points).step_by(BLOCK) {
+                let mut b = Block::new(BLOCK.min(n_points - start));
+                let mut base = [0.0; BLOCK];
+                for i in 0..b.len {
+                    let index = start + i;
+                    let last = index + 1 == n_points;
+                    // MATLAB linspace: the last point is exactly ϑ_e.
+                    (b.theta[i], b.sin[i], b.cos[i]) = if last {
+                        (p.entry_angle, p.sin_e, p.cos_e)
+                    } else {
+                        (p.exit_angle + step * index as f64, point.sin, point.cos)
+                    };
+                    b.weight[i] = if index == 0 || last { 0.5 * step } else { step };
+                    // MODEL §4.6: cos ϑ in the front region, the cosine of the image in the rear.
+                    base[i] = if b.theta[i] >= p.theta_m {
+                        b.cos[i] - p.cos_e
+                    } else {
+                        image.cos - p.cos_e
+                    };
+                    point.advance();
+                    image.advance();
+                }
+                for i in 0..b.len {
+                    b.sigma[i] = p.stress_from_base(base[i]);
+                }
+                p.accumulate(&b, &mut sums, radius, soil, k);
             }
         }
         Rule::Gauss { nodes } => {
             let front = p.entry_angle - p.theta_m;
             let rear = p.theta_m - p.exit_angle;
-            for &(u, w) in nodes {
-                let u2 = u * u;
-                // Front side ϑ = ϑ_e − front·u² and rear side ϑ = ϑ_b + rear·u² (dϑ = 2·side·u du).
-                // The rear region's image angle is then the front node itself, so both share σ.
-                let theta_f = p.entry_angle - front * u2;
-                let theta_r = p.exit_angle + rear * u2;
-                let (sin_f, cos_f) = theta_f.sin_cos();
-                let (sin_r, cos_r) = theta_r.sin_cos();
-                let sigma = p.stress_from_base(cos_f - p.cos_e);
-                let tau_f = p.shear_stress(theta_f, sin_f, sigma, radius, soil, k);
-                let tau_r = p.shear_stress(theta_r, sin_r, sigma, radius, soil, k);
-                sums.add(w * 2.0 * front * u, sigma, tau_f, sin_f, cos_f);
-                sums.add(w * 2.0 * rear * u, sigma, tau_r, sin_r, cos_r);
+            for chunk in nodes.chunks(BLOCK / 2) {
+                // Front nodes first, then the rear nodes of the same u.
+                let m = chunk.len();
+                let mut b = Block::new(2 * m);
+                for (i, &(u, w)) in chunk.iter().enumerate() {
+                    // Front side ϑ = ϑ_e − front·u² and rear side ϑ = ϑ_b + rear·u²
+                    // (dϑ = 2·side·u du).
+                    let u2 = u * u;
+                    b.theta[i] = p.entry_angle - front * u2;
+                    b.theta[m + i] = p.exit_angle + rear * u2;
+                    b.weight[i] = w * 2.0 * front * u;
+                    b.weight[m + i] = w * 2.0 * rear * u;
+                }
+                for i in 0..b.len {
+                    (b.sin[i], b.cos[i]) = b.theta[i].sin_cos();
+                }
+                // The rear region's image angle is the front node itself, so both share σ.
+                for i in 0..m {
+                    b.sigma[i] = p.stress_from_base(b.cos[i] - p.cos_e);
+                    b.sigma[m + i] = b.sigma[i];
+                }
+                p.accumulate(&b, &mut sums, radius, soil, k);
             }
         }
     }
@@ -408,22 +512,27 @@ pub fn contact_forces(
     let f_tau_z = wr * sums.tau_sin;
     let f_tau_x = wr * sums.tau_cos;
     let torque_nm = wr * radius * sums.tau;
-    // MODEL §4.9: single-argument arctan, clamped to the contact arc (NaN → ϑ_e).
-    let clamp_angle = |a: f64| {
-        if a.is_nan() {
+    // MODEL §4.9: single-argument arctan of a force ratio, clamped to the contact arc (NaN →
+    // ϑ_e), scaled down at low speed. Where neither the clamp nor the scaling acts, sin ψ and
+    // cos ψ follow from the ratio r itself: r/√(1 + r²) and 1/√(1 + r²).
+    let slow = 0.3 / 3.6;
+    let application_angle = |ratio: f64| -> (f64, (f64, f64)) {
+        let angle = ratio.atan();
+        let mut psi = if angle.is_nan() {
             p.entry_angle
         } else {
-            a.max(p.exit_angle).min(p.entry_angle)
+            angle.max(p.exit_angle).min(p.entry_angle)
+        };
+        if speed < slow {
+            psi *= speed.max(0.0) / slow;
+        } else if psi == angle {
+            let cos = 1.0 / (1.0 + ratio * ratio).sqrt();
+            return (psi, (ratio * cos, cos));
         }
+        (psi, psi.sin_cos())
     };
-    let mut psi_sigma = clamp_angle((-f_sigma_x / f_sigma_z).atan());
-    let mut psi_tau = clamp_angle((f_tau_z / f_tau_x).atan());
-    let slow = 0.3 / 3.6;
-    if speed < slow {
-        let scale = speed.max(0.0) / slow;
-        psi_sigma *= scale;
-        psi_tau *= scale;
-    }
+    let (psi_sigma, psi_sigma_sin_cos) = application_angle(-f_sigma_x / f_sigma_z);
+    let (psi_tau, psi_tau_sin_cos) = application_angle(f_tau_z / f_tau_x);
     ContactForces {
         torque_nm,
         f_sigma_z,
@@ -432,6 +541,8 @@ pub fn contact_forces(
         f_tau_x,
         psi_sigma,
         psi_tau,
+        psi_sigma_sin_cos,
+        psi_tau_sin_cos,
     }
 }
 
@@ -561,4 +672,65 @@ pub fn sinkage_at_load(
         sinkage_m: h,
         forces: contact_forces(h, slip, rig_speed, radius, width, soil, k, rule),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn clayey() -> (ContactSoil, TireConstants) {
+        let soil = ContactSoil::new(6100.0, 4.43, 87.60, 26.6 * DEG, 0.0037, 16324.0);
+        let k = TireConstants {
+            c0: 0.4,
+            c1: 0.2,
+            n0: 0.8,
+            n1: 0.6,
+            exit_angle_rad: -DEG,
+            theta_m_max: 0.9,
+            slip_tolerance: 0.1,
+            blend_exponent: 3.0,
+        };
+        (soil, k)
+    }
+
+    #[test]
+    fn rotor_follows_the_equally_spaced_angles() {
+        // 2000 points per degree over the largest contact arc, 90°.
+        let (start, step) = (-DEG, DEG / 2000.0);
+        let mut r = Rotor::new(start.sin(), start.cos(), step);
+        let mut worst: f64 = 0.0;
+        for i in 0..180_000 {
+            let (s, c) = (start + step * i as f64).sin_cos();
+            worst = worst.max((r.sin - s).abs()).max((r.cos - c).abs());
+            r.advance();
+        }
+        assert!(worst < 1e-11, "{worst:e}");
+    }
+
+    #[test]
+    fn application_angle_sines_and_cosines_belong_to_the_angles() {
+        let (soil, k) = clayey();
+        for rule in [
+            Rule::new(Quadrature::Trapezoid, 2.0),
+            Rule::gauss(GAUSS_NODES),
+        ] {
+            for h in [0.01, -0.001, -0.03, -0.3] {
+                for s in [-0.5, -0.05, 0.0, 0.1, 0.6] {
+                    for speed in [-0.1, 0.02, 2.0] {
+                        let f = contact_forces(h, s, speed, 0.3175, 0.2032, &soil, &k, &rule);
+                        for (psi, (sin, cos)) in [
+                            (f.psi_sigma, f.psi_sigma_sin_cos),
+                            (f.psi_tau, f.psi_tau_sin_cos),
+                        ] {
+                            let (want_sin, want_cos) = psi.sin_cos();
+                            assert!(
+                                (sin - want_sin).abs() < 1e-15 && (cos - want_cos).abs() < 1e-15,
+                                "h={h} s={s} v={speed}: ψ={psi} ({sin}, {cos})"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
 }

@@ -151,13 +151,13 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
                 }
             }
             for (i, (target, _)) in depths.iter().enumerate() {
-                if let Some(t) = target {
-                    if !(t.is_finite() && (0.0..=0.4).contains(t)) {
-                        errors.push(FieldError::new(
-                            format!("target_depths_m[{i}]"),
-                            format!("must be between 0 and 0.4 m, got {t}"),
-                        ));
-                    }
+                if let Some(t) = target
+                    && !(t.is_finite() && (0.0..=0.4).contains(t))
+                {
+                    errors.push(FieldError::new(
+                        format!("target_depths_m[{i}]"),
+                        format!("must be between 0 and 0.4 m, got {t}"),
+                    ));
                 }
             }
             if !errors.is_empty() {

@@ -72,7 +72,12 @@ pub fn soil_trends(results: &[CaseResult]) -> Vec<SoilTrend> {
         .skip(1)
         .map(|to| {
             let (percent, pairs) = soil_trend(results, &soils[0], to);
-            SoilTrend { from: soils[0].clone(), to: to.clone(), percent, pairs }
+            SoilTrend {
+                from: soils[0].clone(),
+                to: to.clone(),
+                percent,
+                pairs,
+            }
         })
         .collect()
 }
@@ -473,7 +478,10 @@ mod tests {
     fn quartiles_interpolate_between_order_statistics() {
         // 1, 2, 3, 4: q1 at position 0.75 → 1.75, median 2.5, q3 3.25.
         let v = [1.0, 2.0, 3.0, 4.0];
-        assert_eq!((quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75)), (1.75, 2.5, 3.25));
+        assert_eq!(
+            (quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75)),
+            (1.75, 2.5, 3.25)
+        );
     }
 
     #[test]
@@ -496,7 +504,11 @@ mod tests {
         let m = matrices(&r);
         let b = m.iter().find(|m| m.robot == "B").unwrap();
         assert!(!b.cells[1][0].as_ref().unwrap().success);
-        assert_eq!(b.cells[1][0].as_ref().unwrap().wh_per_km, None, "failed cells carry no Wh/km");
+        assert_eq!(
+            b.cells[1][0].as_ref().unwrap().wh_per_km,
+            None,
+            "failed cells carry no Wh/km"
+        );
         assert!(b.cells[0][1].is_none(), "B has no 8 km/h case");
         let st = statistics(&r);
         let a = st.iter().find(|s| s.robot == "A").unwrap();
