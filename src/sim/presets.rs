@@ -12,7 +12,8 @@ pub const CYCLES: [&str; 1] = ["paper"];
 /// Whole-scenario presets.
 pub const SCENARIOS: [&str; 1] = ["script-default"];
 
-/// The P gain used when none is given (until the gain search lands).
+/// The scenario's P gain when none is given: what a plain `simulate` uses, and where the gain
+/// search of `calibrate` starts (the CLI and studies search by default).
 pub const DEFAULT_P_GAIN: f64 = 10.0;
 
 /// The study's robots (MODEL §1.2–1.3).
