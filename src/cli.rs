@@ -80,9 +80,10 @@ struct RunArgs {
     #[arg(long)]
     speed_kmh: Option<f64>,
     /// Proportional gain of the speed controller, or `auto`: the lowest gain (up to 30) with
-    /// which the robot reaches the target speed.
-    #[arg(long, default_value = "auto", value_parser = parse_gain)]
-    p_gain: GainChoice,
+    /// which the robot reaches the target speed. Default: the scenario file's
+    /// `controller.p_gain` if it sets one, else `auto`.
+    #[arg(long, value_parser = parse_gain)]
+    p_gain: Option<GainChoice>,
     /// Main-cycle distance [m].
     #[arg(long)]
     distance_m: Option<f64>,
@@ -298,7 +299,14 @@ fn run(a: RunArgs) -> Result<ExitCode, Failure> {
         println!("{}", serde_json::to_string_pretty(&scenario)?);
         return Ok(ExitCode::SUCCESS);
     }
-    if let GainChoice::Fixed(g) = a.p_gain {
+    let gain = match a.p_gain {
+        Some(g) => g,
+        None if spec.pointer("/controller/p_gain").is_some() => {
+            GainChoice::Fixed(scenario.controller.p_gain)
+        }
+        None => GainChoice::AUTO,
+    };
+    if let GainChoice::Fixed(g) = gain {
         scenario.controller.p_gain = g;
     }
     if let Some(t) = a.tine_depth_m
@@ -312,7 +320,7 @@ fn run(a: RunArgs) -> Result<ExitCode, Failure> {
     scenario.validate().map_err(|e| Failure(e.to_string(), 2))?;
     let depth = a.tine_depth_m.map_or(DepthChoice::Set, DepthChoice::Target);
     let started = Instant::now();
-    let calibrated = calibrate::calibrate(&scenario, depth, a.p_gain, &mut sim::Unobserved)
+    let calibrated = calibrate::calibrate(&scenario, depth, gain, &mut sim::Unobserved)
         .map_err(|e| Failure(e.to_string(), 1))?;
     let wall = started.elapsed().as_secs_f64();
     let scenario = calibrated.scenario;

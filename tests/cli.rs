@@ -231,3 +231,23 @@ fn reference_tables_plug_in_and_give_similar_energy() {
         "own {a} vs reference tables {b}"
     );
 }
+
+#[test]
+fn a_gain_in_the_scenario_file_is_used_unless_the_flag_asks_for_auto() {
+    let dir = std::env::temp_dir().join(format!("tilth-gain-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("s.json");
+    std::fs::write(&path, r#"{"robot": "RWD2", "soil": "sandy-loam", "cycle": {"speed_kmh": 6, "distance_m": 30}, "controller": {"p_gain": 4}}"#).unwrap();
+    let p = path.to_str().unwrap();
+    let (code, out, err) = tilth(&["run", "--scenario", p, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["p_gain"], 4.0);
+    assert!(v["calibration"]["gain"].is_null());
+    let (code, out, err) = tilth(&["run", "--scenario", p, "--p-gain", "auto", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert!(v["calibration"]["gain"]["succeeded"].as_bool().unwrap());
+    assert_eq!(v["p_gain"], v["calibration"]["gain"]["p_gain"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
