@@ -116,7 +116,15 @@ fn calibration_hits_the_depth_and_finds_the_lowest_gain() {
 
 /// Published statements tilth is known not to reproduce, with the reason (see the note of the
 /// study issue): any other miss is a defect.
-const KNOWN_MISSES: [(&str, &str); 7] = [
+const KNOWN_MISSES: [(&str, &str); 9] = [
+    (
+        "speed 4 → 10 km/h, sandy",
+        "within 3 pp but of the wrong sign (−1.3 against +1.0 %): tilth's own motor map is more efficient at 10 than at 4 km/h than the study's (MODEL §12 D16); the public generic map gives −0.1 %",
+    ),
+    (
+        "speed 4 → 10 km/h, clayey",
+        "as on sandy loam (−0.6 against +0.9 %); the public generic map gives +0.4 %",
+    ),
     (
         "RWD1, sandy, 15 cm: 4 → 10 km/h",
         "at 4 km/h the lowest succeeding gain leaves RWD1's rear axle on its high-slip branch (0.17 against 0.06 at 6 km/h)",

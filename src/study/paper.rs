@@ -233,7 +233,7 @@ pub struct ComparisonRow {
     /// tilth − published, in the unit of `difference_unit`.
     pub difference: Option<f64>,
     pub difference_unit: String,
-    /// Within VALIDATION.md's tolerance (trends: ±3 percentage points and the same sign;
+    /// Within VALIDATION.md's tolerance (trends: ±3 percentage points and the right sign;
     /// absolute Wh/km: ±8 %; qualitative statements: holds).
     pub within_tolerance: bool,
 }
@@ -244,14 +244,15 @@ fn pct(a: f64, b: f64) -> f64 {
 
 fn trend_row(statement: String, published: f64, tilth: Option<f64>, tol: f64) -> ComparisonRow {
     let difference = tilth.map(|t| t - published);
-    let same_sign = |t: f64| published.abs() < tol || t.signum() == published.signum();
     ComparisonRow {
         statement,
         published: format!("{published:+.1} %"),
         tilth: tilth.map_or("–".into(), |t| format!("{t:+.1} %")),
         difference,
         difference_unit: "percentage points".into(),
-        within_tolerance: tilth.is_some_and(|t| (t - published).abs() <= tol && same_sign(t)),
+        // VALIDATION.md: within the tolerance and with the right sign.
+        within_tolerance: tilth
+            .is_some_and(|t| (t - published).abs() <= tol && t.signum() == published.signum()),
     }
 }
 
