@@ -141,7 +141,10 @@ const KNOWN_MISSES: [(&str, &str); 9] = [
         "regenerative braking only on sandy at 5 cm",
         "tilth's P controller brakes a little in the deceleration of most light cases",
     ),
-    ("largest regenerated energy", "as above"),
+    (
+        "largest regenerated energy",
+        "FWD1 (0.070 Wh) ahead of AWD (0.055 Wh), both on sandy loam at 5 cm and 10 km/h",
+    ),
     (
         "lowest Wh/km of RWD2",
         "at 5 cm the 8 and 10 km/h cases differ by less than 0.5 %; tilth's motor map (MODEL §12 D16) favours 10 km/h",
