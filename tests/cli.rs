@@ -251,3 +251,69 @@ fn a_gain_in_the_scenario_file_is_used_unless_the_flag_asks_for_auto() {
     assert_eq!(v["p_gain"], v["calibration"]["gain"]["p_gain"]);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn study_grid_reports_matrices_statistics_and_cases() {
+    let dir = std::env::temp_dir().join(format!("tilth-study-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let grid = dir.join("grid.json");
+    std::fs::write(
+        &grid,
+        r#"{"robots": ["RWD2", "FWD1"], "soils": ["clayey-loam"], "set_depths_m": [0.03], "speeds_kmh": [8],
+            "overrides": {"cycle": {"distance_m": 30}}, "p_gain": 10}"#,
+    )
+    .unwrap();
+    let out_md = dir.join("report.md");
+    let (code, out, err) = tilth(&[
+        "study",
+        "--grid",
+        grid.to_str().unwrap(),
+        "--json",
+        "--out",
+        out_md.to_str().unwrap(),
+        "--threads",
+        "2",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for key in [
+        "robot",
+        "soil",
+        "target_depth_m",
+        "speed_kmh",
+        "set_depth_m",
+        "p_gain",
+        "success",
+        "failure_reason",
+        "wh_per_km",
+        "losses_wh_per_km",
+    ] {
+        assert!(cases[0].get(key).is_some(), "case lacks {key}");
+    }
+    let rwd2 = cases.iter().find(|c| c["robot"] == "RWD2").unwrap();
+    let fwd1 = cases.iter().find(|c| c["robot"] == "FWD1").unwrap();
+    assert_eq!(
+        (rwd2["success"].as_bool(), fwd1["failure_reason"].as_str()),
+        (Some(true), Some("did_not_move"))
+    );
+    assert_eq!(v["matrices"].as_array().unwrap().len(), 2);
+    assert_eq!(v["statistics"][0]["cases"], 1);
+    assert!(v["wall_time_s"].as_f64().unwrap() > 0.0);
+    let md = std::fs::read_to_string(&out_md).unwrap();
+    assert!(
+        md.contains("**FWD1 on clayey-loam**") && md.contains("✗ no move"),
+        "{md}"
+    );
+    // A bad grid names the case and the field.
+    std::fs::write(
+        &grid,
+        r#"{"robots": ["RWD2"], "soils": ["peat"], "set_depths_m": [0.03], "speeds_kmh": [8]}"#,
+    )
+    .unwrap();
+    let (code, _, err) = tilth(&["study", "--grid", grid.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("soil") && err.contains("peat"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
