@@ -182,6 +182,10 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
                             if let Some(set) = set {
                                 own["implement"] = serde_json::json!({"set_depth_m": set});
                             }
+                            // A fixed gain is validated with the rest of the case.
+                            if let GainChoice::Fixed(g) = g.p_gain {
+                                own["controller"] = serde_json::json!({"p_gain": g});
+                            }
                             spec::merge(&mut v, &own);
                             let label = format!(
                                 "case {robot}/{soil}/{}/{speed} km/h",
@@ -204,7 +208,11 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
         }
         StudySpec::Cases(list) => {
             for (i, c) in list.cases.iter().enumerate() {
-                match spec::resolve(&c.scenario) {
+                let mut v = c.scenario.clone();
+                if let (GainChoice::Fixed(g), true) = (c.p_gain, v.is_object()) {
+                    spec::merge(&mut v, &serde_json::json!({"controller": {"p_gain": g}}));
+                }
+                match spec::resolve(&v) {
                     Ok(scenario) => cases.push(Case {
                         robot: part_name(&c.scenario, "robot"),
                         soil: part_name(&c.scenario, "soil"),
