@@ -54,6 +54,12 @@ fn the_script_default_reproduces_the_swapped_pairing() {
         "with the sandy-branch limits (MODEL §12 D1)"
     );
     assert_eq!(s.controller.p_gain, 1.0);
+    // Overriding one field of a part the scenario preset names keeps that part's preset.
+    let s = resolve(&json!({"preset": "script-default", "robot": {"mass_kg": 500}})).unwrap();
+    assert_eq!(
+        (s.robot.mass_kg, s.robot.front_weight_fraction),
+        (500.0, 0.3)
+    );
 }
 
 #[test]

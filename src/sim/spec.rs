@@ -66,6 +66,12 @@ pub fn resolve(spec: &Value) -> Result<Scenario, ScenarioError> {
         }
         match (spec.get_mut(key), value) {
             (Some(base @ Value::Object(_)), Value::Object(_)) => merge(base, value),
+            // Overrides of a part the scenario preset names by preset: keep that preset.
+            (Some(Value::String(name)), Value::Object(o)) if !o.contains_key("preset") => {
+                let mut part = o.clone();
+                part.insert("preset".into(), Value::String(name.clone()));
+                spec.insert(key.clone(), Value::Object(part));
+            }
             _ => {
                 spec.insert(key.clone(), value.clone());
             }
