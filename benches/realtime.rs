@@ -4,7 +4,8 @@
 use std::time::Instant;
 
 use serde_json::json;
-use tilth::sim::{Unobserved, simulate, spec};
+use tilth::sim::Unobserved;
+use tilth::sim::request::{self, SimulateRequest};
 
 fn main() {
     let repeats = 5;
@@ -15,21 +16,26 @@ fn main() {
     );
     for quadrature in ["trapezoid", "gauss_legendre"] {
         for series in [false, true] {
-            let s = spec::resolve(&json!({
-                "robot": "AWD", "soil": "clayey-loam",
-                "implement": {"set_depth_m": 0.114}, "cycle": {"speed_kmh": 10},
-                "numerics": {"quadrature": quadrature, "series_interval_s": if series { json!(0.05) } else { json!(null) }},
+            let r = SimulateRequest::from_json(&json!({
+                "scenario": {
+                    "robot": "awd", "soil": "clayey_loam",
+                    "implement": {"set_depth_m": 0.114}, "cycle": {"speed_kmh": 10},
+                    "numerics": {"quadrature": quadrature},
+                },
+                "p_gain": 10,
+                "output": {"series_interval_s": if series { json!(0.05) } else { json!(null) }},
             }))
+            .and_then(|r| r.validate())
             .unwrap();
             let mut best = f64::INFINITY;
             let mut simulated = 0.0;
             for _ in 0..repeats {
                 let t = Instant::now();
-                let o = simulate(&s, &mut Unobserved).unwrap();
+                let o = request::execute(&r, &mut Unobserved).unwrap().outcome;
                 best = best.min(t.elapsed().as_secs_f64());
                 simulated = o.simulated_time_s;
             }
-            let steps = simulated / s.numerics.time_step_s;
+            let steps = simulated / r.scenario().numerics.time_step_s;
             println!(
                 "{:<16} {:<8} {:>12.2} {:>10.4} {:>10.0} {:>12.3}",
                 quadrature,

@@ -7,8 +7,25 @@ use std::time::Instant;
 use clap::{Args, Parser, Subcommand};
 use serde_json::{Value, json};
 
-use crate::sim::calibrate::{self, DepthChoice, GainChoice};
-use crate::sim::{self, Outcome, presets, spec};
+use crate::sim::patch::Nullable;
+use crate::sim::presets::{RobotPreset, SoilPreset};
+use crate::sim::request::{self, GainChoice, SimulateRequest};
+use crate::sim::scenario::{
+    BatteryTable, CyclePatch, EfficiencyMap, ImplementPatch, RobotPatch, TorqueCurve,
+};
+use crate::sim::spec::{PartSpec, ScenarioSpec};
+use crate::sim::wheel_soil::Quadrature;
+use crate::sim::{self, Outcome, presets};
+
+/// Parses a flag value as a JSON enum name (presets, options), listing the names on failure.
+fn parse_name<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
+    serde_json::from_value(Value::String(text.to_owned())).map_err(|e| {
+        let e = e.to_string();
+        e.split_once(", expected ").map_or(e.clone(), |(_, known)| {
+            format!("unknown name \"{text}\"; expected {known}")
+        })
+    })
+}
 
 #[derive(Parser)]
 #[command(
@@ -37,12 +54,13 @@ enum Command {
 struct StudyArgs {
     /// The paper's study: 5 robots × 2 soils × 5/10/15 cm × 4/6/8/10 km/h, each case calibrated
     /// to its actual depth with its own lowest succeeding gain.
-    #[arg(long, conflicts_with = "grid")]
+    #[arg(long, conflicts_with = "spec")]
     paper: bool,
-    /// A study file (JSON): a grid {"robots", "soils", "target_depths_m" or "set_depths_m",
-    /// "speeds_kmh", "overrides", "p_gain"} or {"cases": [{"scenario", "target_depth_m", "p_gain"}]}.
+    /// A study file (JSON), exactly one of: {"grid": {"robots", "soils", "target_depths_m" or
+    /// "set_depths_m", "speeds_kmh", "overrides", "p_gain"}}, {"cases": [request, …]} or
+    /// {"paper": {"overrides"}}.
     #[arg(long)]
-    grid: Option<PathBuf>,
+    spec: Option<PathBuf>,
     /// Compare a grid study with the paper's published figures too (for variants of the
     /// paper's study: other options, gains, maps).
     #[arg(long)]
@@ -59,16 +77,22 @@ struct StudyArgs {
 }
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 struct RunArgs {
-    /// Scenario file (JSON); the flags below override it.
+    /// Request file (JSON): {"scenario", "target_depth_m", "p_gain", "output"}, as
+    /// `--print-request` prints it and the API's `simulate` process takes it; the flags below
+    /// override it.
+    #[arg(long, conflicts_with = "scenario")]
+    request: Option<PathBuf>,
+    /// Scenario file (JSON): a scenario spec of presets and patches; the flags below override it.
     #[arg(long)]
     scenario: Option<PathBuf>,
-    /// Robot preset: RWD1, RWD2, FWD1, FWD2, AWD.
-    #[arg(long)]
-    robot: Option<String>,
-    /// Soil preset: sandy-loam, clayey-loam.
-    #[arg(long)]
-    soil: Option<String>,
+    /// Robot preset: rwd1, rwd2, fwd1, fwd2, awd.
+    #[arg(long, value_parser = parse_name::<RobotPreset>)]
+    robot: Option<RobotPreset>,
+    /// Soil preset: sandy_loam, clayey_loam.
+    #[arg(long, value_parser = parse_name::<SoilPreset>)]
+    soil: Option<SoilPreset>,
     /// Set tine depth [m]: the tip depth when robot and harrow stand at nominal height.
     #[arg(long, conflicts_with = "tine_depth_m")]
     set_depth_m: Option<f64>,
@@ -80,16 +104,16 @@ struct RunArgs {
     #[arg(long)]
     speed_kmh: Option<f64>,
     /// Proportional gain of the speed controller, or `auto`: the lowest gain (up to 30) with
-    /// which the robot reaches the target speed. Default: the scenario file's
-    /// `controller.p_gain` if it sets one, else `auto`.
-    #[arg(long, value_parser = parse_gain)]
+    /// which the robot reaches the target speed. Default: the request's `p_gain`, else the
+    /// scenario's `controller.p_gain` if it sets one, else `auto`.
+    #[arg(long, value_parser = clap::builder::ValueParser::new(|s: &str| s.parse::<GainChoice>()))]
     p_gain: Option<GainChoice>,
     /// Main-cycle distance [m].
     #[arg(long)]
     distance_m: Option<f64>,
     /// Contact quadrature: trapezoid (reference) or gauss_legendre.
-    #[arg(long)]
-    quadrature: Option<String>,
+    #[arg(long, value_parser = parse_name::<Quadrature>)]
+    quadrature: Option<Quadrature>,
     /// Integration step [s].
     #[arg(long)]
     time_step_s: Option<f64>,
@@ -109,9 +133,10 @@ struct RunArgs {
     /// Time-series interval [s].
     #[arg(long)]
     series_interval_s: Option<f64>,
-    /// Print the resolved scenario as JSON and exit.
+    /// Print the normalized request (every preset resolved, every default written out) and
+    /// exit; `tilth run --request` on it reproduces the run bit for bit.
     #[arg(long)]
-    print_scenario: bool,
+    print_request: bool,
     /// Print one JSON object instead of the summary.
     #[arg(long)]
     json: bool,
@@ -119,8 +144,8 @@ struct RunArgs {
 
 #[derive(Args)]
 struct WheelArgs {
-    #[arg(long, default_value = "sandy-loam")]
-    soil: String,
+    #[arg(long, default_value = "sandy_loam", value_parser = parse_name::<SoilPreset>)]
+    soil: SoilPreset,
     #[arg(long, default_value_t = 0.3175)]
     radius_m: f64,
     #[arg(long, default_value_t = 0.2032)]
@@ -132,8 +157,8 @@ struct WheelArgs {
     #[arg(long, default_value = "-0.3:0.5:0.05", allow_hyphen_values = true)]
     slip: String,
     /// Contact quadrature: trapezoid or gauss_legendre.
-    #[arg(long, default_value = "trapezoid")]
-    quadrature: String,
+    #[arg(long, default_value = "trapezoid", value_parser = parse_name::<Quadrature>)]
+    quadrature: Quadrature,
     #[arg(long)]
     json: bool,
 }
@@ -143,18 +168,6 @@ struct PresetsArgs {
     /// Print the full preset contents as JSON.
     #[arg(long)]
     json: bool,
-}
-
-fn parse_gain(text: &str) -> Result<GainChoice, String> {
-    if text == "auto" {
-        return Ok(GainChoice::AUTO);
-    }
-    match text.parse::<f64>() {
-        Ok(g) if g.is_finite() && g > 0.0 => Ok(GainChoice::Fixed(g)),
-        _ => Err(format!(
-            "expected a positive number or \"auto\", got \"{text}\""
-        )),
-    }
 }
 
 /// A CLI failure: message and exit code 2 for bad input, 1 otherwise.
@@ -183,160 +196,172 @@ pub fn main() -> ExitCode {
     }
 }
 
-fn read_json(path: &Path) -> Result<Value, Failure> {
+/// Reads a JSON file as `T`; errors name the file and the field.
+fn read_typed<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, Failure> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Failure(format!("{}: {e}", path.display()), 2))?;
-    serde_json::from_str(&text)
-        .map_err(|e| Failure(format!("{}: not valid JSON: {e}", path.display()), 2))
+    crate::sim::validate::parse_str(&text)
+        .map_err(|e| Failure(format!("{}: {e}", path.display()), 2))
 }
 
-/// Sets `value` at a dotted `path` of the spec, creating objects on the way. A part given as a
-/// preset name becomes `{"preset": name}` first.
-fn set(spec: &mut Value, path: &str, value: Value) {
-    let mut node = spec;
-    let parts: Vec<&str> = path.split('.').collect();
-    for (i, key) in parts.iter().enumerate() {
-        if let Value::String(name) = node {
-            *node = json!({ "preset": name.clone() });
-        }
-        if !node.is_object() {
-            *node = json!({});
-        }
-        let obj = node.as_object_mut().expect("object");
-        if i + 1 == parts.len() {
-            obj.insert((*key).to_owned(), value);
-            return;
-        }
-        node = obj.entry(*key).or_insert_with(|| json!({}));
-    }
+fn invalid(e: impl std::fmt::Display) -> Failure {
+    Failure(e.to_string(), 2)
 }
 
-/// Scales a motor table of one AWD motor for the robot's layout: ×2 torque for one motor
-/// driving a single axle (MODEL §10.1).
-fn torque_scale(spec: &Value) -> Result<f64, Failure> {
-    let scenario = spec::resolve(spec).map_err(|e| Failure(e.to_string(), 2))?;
-    Ok(if scenario.robot.drive == sim::scenario::Drive::Awd {
-        1.0
-    } else {
-        2.0
-    })
-}
-
-fn run_spec(a: &RunArgs) -> Result<Value, Failure> {
-    let mut spec = match &a.scenario {
-        Some(p) => read_json(p)?,
-        None => json!({}),
+/// The robot part of a spec as a patch (a preset name becomes a patch of that preset).
+fn robot_patch(spec: &mut ScenarioSpec) -> &mut RobotPatch {
+    let patch = match spec.robot.take() {
+        Some(PartSpec::Patch(p)) => p,
+        Some(PartSpec::Preset(n)) => RobotPatch {
+            preset: Some(n),
+            ..Default::default()
+        },
+        None => RobotPatch::default(),
     };
-    if let Some(r) = &a.robot {
-        match spec.get("robot") {
-            Some(Value::Object(_)) => set(&mut spec, "robot.preset", json!(r)),
-            _ => set(&mut spec, "robot", json!(r)),
+    spec.robot = Some(PartSpec::Patch(patch));
+    match spec.robot.as_mut() {
+        Some(PartSpec::Patch(p)) => p,
+        _ => unreachable!("just set"),
+    }
+}
+
+/// The request the flags describe: `--request`, or `--scenario` with the default options, with
+/// the flags applied over it.
+fn run_request(a: &RunArgs) -> Result<SimulateRequest, Failure> {
+    let mut req = match (&a.request, &a.scenario) {
+        (Some(p), _) => read_typed::<SimulateRequest>(p)?,
+        (None, Some(p)) => SimulateRequest::new(read_typed::<ScenarioSpec>(p)?),
+        (None, None) => SimulateRequest::new(ScenarioSpec::default()),
+    };
+    let spec = &mut req.scenario;
+    if let Some(r) = a.robot {
+        match &mut spec.robot {
+            Some(PartSpec::Patch(p)) => p.preset = Some(r),
+            part => *part = Some(PartSpec::Preset(r)),
         }
     }
-    if let Some(s) = &a.soil {
-        match spec.get("soil") {
-            Some(Value::Object(_)) => set(&mut spec, "soil.preset", json!(s)),
-            _ => set(&mut spec, "soil", json!(s)),
+    if let Some(s) = a.soil {
+        match &mut spec.soil {
+            Some(PartSpec::Patch(p)) => p.preset = Some(s),
+            part => *part = Some(PartSpec::Preset(s)),
         }
     }
-    let numbers = [
-        ("implement.set_depth_m", a.set_depth_m),
-        ("cycle.speed_kmh", a.speed_kmh),
-        ("cycle.distance_m", a.distance_m),
-        ("numerics.time_step_s", a.time_step_s),
-        ("numerics.series_interval_s", a.series_interval_s),
-    ];
-    for (path, v) in numbers {
-        if let Some(v) = v {
-            // JSON has no NaN or infinity: pass those as strings so validation names the field.
-            let v = serde_json::Number::from_f64(v)
-                .map(Value::Number)
-                .unwrap_or_else(|| json!(v.to_string()));
-            set(&mut spec, path, v);
-        }
+    if a.set_depth_m.is_some() {
+        let mut implement = match spec.implement.take() {
+            Some(PartSpec::Patch(p)) => p,
+            Some(PartSpec::Preset(n)) => ImplementPatch {
+                preset: Some(n),
+                ..Default::default()
+            },
+            None => ImplementPatch::default(),
+        };
+        implement.set_depth_m = a.set_depth_m;
+        spec.implement = Some(PartSpec::Patch(implement));
     }
-    if let Some(q) = &a.quadrature {
-        set(&mut spec, "numerics.quadrature", json!(q));
+    if a.speed_kmh.is_some() || a.distance_m.is_some() {
+        let mut cycle = match spec.cycle.take() {
+            Some(PartSpec::Patch(p)) => p,
+            Some(PartSpec::Preset(n)) => CyclePatch {
+                preset: Some(n),
+                ..Default::default()
+            },
+            None => CyclePatch::default(),
+        };
+        cycle.speed_kmh = a.speed_kmh.or(cycle.speed_kmh);
+        cycle.distance_m = a.distance_m.or(cycle.distance_m);
+        spec.cycle = Some(PartSpec::Patch(cycle));
+    }
+    if a.quadrature.is_some() || a.time_step_s.is_some() {
+        let numerics = spec.numerics.get_or_insert_with(Default::default);
+        numerics.quadrature = a.quadrature.or(numerics.quadrature);
+        numerics.time_step_s = a.time_step_s.or(numerics.time_step_s);
     }
     if a.motor_efficiency.is_some() || a.motor_torque_curve.is_some() {
-        let scale = torque_scale(&spec)?;
+        // The tables describe one AWD motor; the library scales them to the robot's layout.
+        let drive = spec.resolve().map_err(invalid)?.scenario.robot.drive;
+        let motor = robot_patch(spec).motor.get_or_insert_with(Default::default);
         if let Some(p) = &a.motor_efficiency {
-            let mut map = read_json(p)?;
-            if let Some(t) = map.get_mut("torque_nm").and_then(Value::as_array_mut) {
-                for x in t.iter_mut() {
-                    *x = json!(x.as_f64().unwrap_or(f64::NAN) * scale);
-                }
-            }
-            set(&mut spec, "robot.motor.efficiency_map", map);
+            motor.efficiency_map = Nullable::Set(read_typed::<EfficiencyMap>(p)?.for_layout(drive));
         }
         if let Some(p) = &a.motor_torque_curve {
-            let mut curve = read_json(p)?;
-            if let Some(t) = curve.get_mut("max_torque_nm").and_then(Value::as_array_mut) {
-                for x in t.iter_mut() {
-                    *x = json!(x.as_f64().unwrap_or(f64::NAN) * scale);
-                }
-            }
-            set(&mut spec, "robot.motor.torque_curve", curve);
+            motor.torque_curve = Nullable::Set(read_typed::<TorqueCurve>(p)?.for_layout(drive));
         }
     }
     if let Some(p) = &a.battery {
-        let table = read_json(p)?;
-        if let Some(cap) = table.get("capacity_ah") {
-            set(&mut spec, "robot.battery.capacity_ah", cap.clone());
+        let table: BatteryTable = read_typed(p)?;
+        let battery = robot_patch(spec)
+            .battery
+            .get_or_insert_with(Default::default);
+        if let Some(cap) = table.capacity_ah {
+            battery.capacity_ah = Some(cap);
         }
-        set(&mut spec, "robot.battery.table", table);
+        battery.table = Nullable::Set(table);
     }
-    if a.series.is_none() && a.series_interval_s.is_none() {
-        set(&mut spec, "numerics.series_interval_s", Value::Null);
+    if a.tine_depth_m.is_some() {
+        req.target_depth_m = a.tine_depth_m;
     }
-    Ok(spec)
+    if a.p_gain.is_some() {
+        req.p_gain = a.p_gain;
+    }
+    if a.series_interval_s.is_some() {
+        req.output.series_interval_s = a.series_interval_s;
+    } else if a.series.is_none() && a.request.is_none() {
+        // Without a file to write it to, a bare scenario records no series.
+        req.output.series_interval_s = None;
+    }
+    Ok(req)
 }
 
+/// Exit code of a run that completed but whose robot could not do the job.
+pub const EXIT_INFEASIBLE: u8 = 3;
+
 fn run(a: RunArgs) -> Result<ExitCode, Failure> {
-    let spec = run_spec(&a)?;
-    let mut scenario = spec::resolve(&spec).map_err(|e| Failure(e.to_string(), 2))?;
-    if a.print_scenario {
-        println!("{}", serde_json::to_string_pretty(&scenario)?);
+    let request = run_request(&a)?;
+    let valid = request.validate().map_err(invalid)?;
+    if a.print_request {
+        println!("{}", serde_json::to_string_pretty(valid.normalized())?);
         return Ok(ExitCode::SUCCESS);
     }
-    let gain = match a.p_gain {
-        Some(g) => g,
-        None if spec.pointer("/controller/p_gain").is_some() => {
-            GainChoice::Fixed(scenario.controller.p_gain)
-        }
-        None => GainChoice::AUTO,
+    if valid.output().series_interval_s.is_some() && a.series.is_none() && !a.json {
+        eprintln!("tilth: note: the series is recorded but not written; give --series FILE");
+    }
+    // Fail before the work if the series cannot be written.
+    let series_file = match &a.series {
+        Some(path) => Some(
+            std::fs::File::create(path)
+                .map_err(|e| Failure(format!("{}: {e}", path.display()), 2))?,
+        ),
+        None => None,
     };
-    if let GainChoice::Fixed(g) = gain {
-        scenario.controller.p_gain = g;
-    }
-    if let Some(t) = a.tine_depth_m
-        && !(t.is_finite() && (0.0..=0.4).contains(&t))
-    {
-        return Err(Failure(
-            format!("--tine-depth-m: must be between 0 and 0.4 m, got {t}"),
-            2,
-        ));
-    }
-    scenario.validate().map_err(|e| Failure(e.to_string(), 2))?;
-    let depth = a.tine_depth_m.map_or(DepthChoice::Set, DepthChoice::Target);
     let started = Instant::now();
-    let calibrated = calibrate::calibrate(&scenario, depth, gain, &mut sim::Unobserved)
-        .map_err(|e| Failure(e.to_string(), 1))?;
+    let result =
+        request::execute(&valid, &mut sim::Unobserved).map_err(|e| Failure(e.to_string(), 1))?;
     let wall = started.elapsed().as_secs_f64();
-    let scenario = calibrated.scenario;
-    let outcome = calibrated.outcome;
-    if let (Some(path), Some(series)) = (&a.series, &outcome.series) {
-        write_series_csv(path, series)
-            .map_err(|e| Failure(format!("{}: {e}", path.display()), 1))?;
+    let outcome = &result.outcome;
+    if let (Some(file), Some(series)) = (series_file, &outcome.series) {
+        write_series_csv(file, series).map_err(|e| Failure(format!("series: {e}"), 1))?;
     }
     if a.json {
-        let mut v = report(&outcome, wall);
-        v["set_depth_m"] = json!(scenario.implement.set_depth_m);
-        v["calibration"] = json!({"depth": calibrated.depth, "gain": calibrated.gain, "effort": calibrated.effort});
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        /// Run metadata, apart from the byte-stable result.
+        #[derive(serde::Serialize)]
+        struct RunInfo {
+            wall_time_s: f64,
+        }
+        #[derive(serde::Serialize)]
+        struct Printed<'a> {
+            result: &'a request::SimulationResult,
+            run: RunInfo,
+        }
+        let mut result = result.clone();
+        result.outcome.series = None;
+        let printed = Printed {
+            result: &result,
+            run: RunInfo { wall_time_s: wall },
+        };
+        println!("{}", serde_json::to_string_pretty(&printed)?);
     } else {
-        print_summary(&scenario, &outcome, wall);
-        let e = calibrated.effort;
+        print_summary(valid.scenario(), outcome, wall);
+        let e = result.calibration.effort;
         if e.runs > 1 {
             println!(
                 "calibration   {} runs, {:.1} simulated s in all",
@@ -344,23 +369,16 @@ fn run(a: RunArgs) -> Result<ExitCode, Failure> {
             );
         }
     }
-    Ok(ExitCode::SUCCESS)
-}
-
-/// The JSON report: the outcome without its series, plus the wall time.
-fn report(outcome: &Outcome, wall_time_s: f64) -> Value {
-    let mut v = serde_json::to_value(Outcome {
-        series: None,
-        ..outcome.clone()
+    Ok(if outcome.success {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(EXIT_INFEASIBLE)
     })
-    .expect("outcome serializes");
-    v["wall_time_s"] = json!(wall_time_s);
-    v
 }
 
-fn write_series_csv(path: &Path, s: &sim::outcome::Series) -> std::io::Result<()> {
+fn write_series_csv(file: std::fs::File, s: &sim::outcome::Series) -> std::io::Result<()> {
     use std::io::Write;
-    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut w = std::io::BufWriter::new(file);
     writeln!(w, "{}", sim::outcome::Series::COLUMNS.join(","))?;
     for i in 0..s.len() {
         let row: Vec<String> = s.row(i).iter().map(|v| format!("{v}")).collect();
@@ -453,83 +471,36 @@ fn print_summary(s: &sim::Scenario, o: &Outcome, wall: f64) {
     );
 }
 
-/// Parses FROM:TO:STEP into the inclusive list of values.
-fn parse_range(text: &str) -> Result<Vec<f64>, Failure> {
-    let bad = || {
-        Failure(
-            format!("--slip: expected FROM:TO:STEP with STEP > 0 and FROM <= TO, got \"{text}\""),
-            2,
-        )
-    };
+/// Parses FROM:TO:STEP.
+fn parse_range(text: &str) -> Result<(f64, f64, f64), Failure> {
+    let bad = || Failure(format!("--slip: expected FROM:TO:STEP, got \"{text}\""), 2);
     let parts: Vec<f64> = text
         .split(':')
         .map(|p| p.trim().parse::<f64>())
         .collect::<Result<_, _>>()
         .map_err(|_| bad())?;
-    let [from, to, step] = parts[..] else {
-        return Err(bad());
-    };
-    if !(step > 0.0 && from <= to && from.is_finite() && to.is_finite())
-        || (to - from) / step > 10_000.0
-    {
-        return Err(bad());
+    match parts[..] {
+        [from, to, step] => Ok((from, to, step)),
+        _ => Err(bad()),
     }
-    let n = ((to - from) / step + 1e-9).floor() as usize;
-    Ok((0..=n).map(|i| from + step * i as f64).collect())
 }
 
 fn wheel(a: WheelArgs) -> Result<ExitCode, Failure> {
-    let soil = presets::soil(&a.soil).ok_or_else(|| {
-        Failure(
-            format!(
-                "--soil: unknown preset \"{}\"; known: {}",
-                a.soil,
-                presets::SOILS.join(", ")
-            ),
-            2,
-        )
-    })?;
-    for (flag, v) in [
-        ("--radius-m", a.radius_m),
-        ("--width-m", a.width_m),
-        ("--load-n", a.load_n),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(Failure(
-                format!("{flag}: must be a positive number, got {v}"),
-                2,
-            ));
-        }
-    }
-    let quadrature: sim::wheel_soil::Quadrature = serde_json::from_value(json!(a.quadrature))
-        .map_err(|_| {
-            Failure(
-                format!(
-                    "--quadrature: expected trapezoid or gauss_legendre, got \"{}\"",
-                    a.quadrature
-                ),
-                2,
-            )
-        })?;
-    let rule = sim::wheel_soil::Rule::new(quadrature, 2.0);
-    let model_soil = sim::model::contact_soil(&soil);
-    let constants = sim::model::tire_constants(&soil);
-    let points: Vec<Value> = parse_range(&a.slip)?
-        .into_iter()
-        .map(|s| match sim::wheel_soil::sinkage_at_load(a.load_n, s, a.radius_m, a.width_m, &model_soil, &constants, &rule) {
-            Some(p) => json!({
-                "slip": s,
-                "sinkage_m": -p.sinkage_m,
-                "force_x_n": p.forces.f_sigma_x + p.forces.f_tau_x,
-                "torque_nm": p.forces.torque_nm,
-                "force_z_n": p.forces.f_sigma_z + p.forces.f_tau_z,
-            }),
-            None => json!({"slip": s, "sinkage_m": null, "force_x_n": null, "torque_nm": null, "force_z_n": null}),
-        })
-        .collect();
+    use crate::sim::rig::{self, WheelCurveRequest};
+    let (slip_from, slip_to, slip_step) = parse_range(&a.slip)?;
+    let request = WheelCurveRequest {
+        soil: PartSpec::Preset(a.soil),
+        radius_m: a.radius_m,
+        width_m: a.width_m,
+        load_n: a.load_n,
+        slip_from,
+        slip_to,
+        slip_step,
+        quadrature: a.quadrature,
+    };
+    let curve = rig::execute(&request.validate().map_err(invalid)?);
     if a.json {
-        let out = json!({"soil": a.soil, "radius_m": a.radius_m, "width_m": a.width_m, "load_n": a.load_n, "points": points});
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        println!("{}", serde_json::to_string_pretty(&curve)?);
         return Ok(ExitCode::SUCCESS);
     }
     println!(
@@ -540,56 +511,34 @@ fn wheel(a: WheelArgs) -> Result<ExitCode, Failure> {
         "{:>8} {:>12} {:>12} {:>12}",
         "slip", "sinkage [m]", "F_x [N]", "torque [N·m]"
     );
-    for p in &points {
-        let f = |k: &str, d: usize| {
-            p[k].as_f64()
-                .map_or_else(|| "sinks".to_owned(), |v| format!("{v:.d$}"))
-        };
+    let f = |v: Option<f64>, d: usize| v.map_or_else(|| "sinks".to_owned(), |v| format!("{v:.d$}"));
+    for p in &curve.points {
         println!(
-            "{:>8} {:>12} {:>12} {:>12}",
-            f("slip", 3),
-            f("sinkage_m", 5),
-            f("force_x_n", 2),
-            f("torque_nm", 2)
+            "{:>8.3} {:>12} {:>12} {:>12}",
+            p.slip,
+            f(p.sinkage_m, 5),
+            f(p.longitudinal_force_n, 2),
+            f(p.torque_nm, 2)
         );
     }
     Ok(ExitCode::SUCCESS)
 }
 
 fn list_presets(a: PresetsArgs) -> Result<ExitCode, Failure> {
-    let map = |names: &[&str], f: &dyn Fn(&str) -> Value| -> serde_json::Map<String, Value> {
-        names.iter().map(|n| (n.to_string(), f(n))).collect()
-    };
-    let limits = map(&presets::ROBOTS, &|r| {
-        Value::Object(map(&presets::SOILS, &|s| {
-            let (front, rear) = presets::slip_limits(r, s).expect("every preset pair has limits");
-            json!({"slip_limit_front": front, "slip_limit_rear": rear})
-        }))
-    });
-    let all = json!({
-        "robots": map(&presets::ROBOTS, &|n| serde_json::to_value(presets::robot(n)).expect("serializes")),
-        "soils": map(&presets::SOILS, &|n| serde_json::to_value(presets::soil(n)).expect("serializes")),
-        "implements": map(&presets::IMPLEMENTS, &|n| serde_json::to_value(presets::implement(n)).expect("serializes")),
-        "cycles": map(&presets::CYCLES, &|n| serde_json::to_value(presets::cycle(n)).expect("serializes")),
-        "traction_control_limits": limits,
-        "scenarios": map(&presets::SCENARIOS, &|n| presets::scenario(n).expect("listed")),
-        "numerics": serde_json::to_value(presets::numerics()).expect("serializes"),
-        "options": serde_json::to_value(presets::options()).expect("serializes"),
-    });
+    let catalog = presets::catalog();
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&all)?);
+        println!("{}", serde_json::to_string_pretty(&catalog)?);
         return Ok(ExitCode::SUCCESS);
     }
     println!("robots (\"robot\": NAME)");
-    for n in presets::ROBOTS {
-        let r = presets::robot(n).expect("listed");
+    for (n, r) in &catalog.robots {
         println!(
-            "  {n:<6} {}, {} kg, {:.0} % of the weight on the front axle, motor {} N·m / {} kW{}",
+            "  {n:<6} {}, {} kg, {:.0} % of the weight on the front axle, motor {} N·m / {} W{}",
             r.drive,
             r.mass_kg,
             100.0 * r.front_weight_fraction,
             r.motor.max_torque_nm,
-            r.motor.max_power_kw,
+            r.motor.max_power_w,
             if r.drive == sim::scenario::Drive::Awd {
                 " per axle"
             } else {
@@ -598,20 +547,18 @@ fn list_presets(a: PresetsArgs) -> Result<ExitCode, Failure> {
         );
     }
     println!("soils (\"soil\": NAME), each with its own traction-control slip limits");
-    for n in presets::SOILS {
-        let s = presets::soil(n).expect("listed");
+    for (n, s) in &catalog.soils {
         println!(
             "  {n:<12} c = {} Pa, φ = {}°, k_c = {}, k_φ = {}, k = {} m, γ = {} N/m³",
             s.cohesion_pa,
             s.friction_angle_deg,
-            s.cohesive_modulus,
-            s.frictional_modulus,
-            s.shear_modulus_m,
-            s.unit_weight_n_m3
+            s.cohesive_modulus_k_c,
+            s.frictional_modulus_k_phi,
+            s.shear_deformation_modulus_m,
+            s.unit_weight_n_per_m3
         );
     }
-    for n in presets::IMPLEMENTS {
-        let i = presets::implement(n).expect("listed");
+    for (n, i) in &catalog.implements {
         let tines: u32 = i.tine_rows.iter().map(|r| r.tines).sum();
         println!(
             "implement (default) {n}: {} kg, {} rows, {tines} tines, set depth {} m, {} m wide",
@@ -621,41 +568,29 @@ fn list_presets(a: PresetsArgs) -> Result<ExitCode, Failure> {
             i.working_width_m
         );
     }
-    for n in presets::CYCLES {
-        let c = presets::cycle(n).expect("listed");
+    for (n, c) in &catalog.cycles {
         println!(
             "cycle (default) {n}: {} km/h over {} m, after a {} km/h pre-cycle of {} m",
             c.speed_kmh, c.distance_m, c.pre_cycle.speed_kmh, c.pre_cycle.distance_m
         );
     }
-    println!(
-        "scenarios (\"preset\": NAME): {}",
-        presets::SCENARIOS.join(", ")
-    );
+    let names: Vec<&str> = catalog.scenarios.keys().map(String::as_str).collect();
+    println!("scenarios (\"preset\": NAME): {}", names.join(", "));
     println!("`tilth presets --json` prints every field.");
     Ok(ExitCode::SUCCESS)
 }
 
 fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
     use crate::study::{self, paper, report};
-    let spec = match (&a.grid, a.paper) {
-        (Some(path), false) => serde_json::from_value::<study::StudySpec>(read_json(path)?)
-            .map_err(|e| {
-                Failure(
-                    format!(
-                        "{}: not a study (a grid or a case list): {e}",
-                        path.display()
-                    ),
-                    2,
-                )
-            })?,
+    let spec = match (&a.spec, a.paper) {
+        (Some(path), false) => read_typed::<study::StudySpec>(path)?,
         (None, true) => paper::study(),
-        _ => return Err(Failure("give --paper or --grid FILE".into(), 2)),
+        _ => return Err(Failure("give --paper or --spec FILE".into(), 2)),
     };
     if a.threads == Some(0) {
         return Err(Failure("--threads: must be at least 1".into(), 2));
     }
-    let cases = study::expand(&spec).map_err(|e| Failure(e.to_string(), 2))?;
+    let cases = study::expand(&spec).map_err(invalid)?;
     let cancel = std::sync::atomic::AtomicBool::new(false);
     let started = Instant::now();
     let progress = |p: study::StudyProgress| {
@@ -676,7 +611,8 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
     let trends = report::trends(&results);
     let soil_trends = report::soil_trends(&results);
     let ranges = report::ranges(&results);
-    let published = (a.paper || a.compare).then(paper::published);
+    let published =
+        (matches!(spec, study::StudySpec::Paper(_)) || a.compare).then(paper::published);
     let comparison = published.as_ref().map(|p| paper::compare(p, &results));
     let differences = published
         .as_ref()

@@ -21,9 +21,9 @@ fn run_json_has_the_documented_fields() {
     let (code, out, err) = tilth(&[
         "run",
         "--robot",
-        "AWD",
+        "awd",
         "--soil",
-        "sandy-loam",
+        "sandy_loam",
         "--set-depth-m",
         "0.03",
         "--speed-kmh",
@@ -99,15 +99,15 @@ fn bad_input_is_named_and_exits_2() {
     let (code, _, err) = tilth(&[
         "run",
         "--robot",
-        "AWD",
+        "awd",
         "--soil",
-        "sandy-loam",
+        "sandy_loam",
         "--speed-kmh",
         "NaN",
     ]);
     assert_eq!(code, 2);
     assert!(err.contains("cycle.speed_kmh"), "{err}");
-    let (code, _, err) = tilth(&["run", "--robot", "AWD", "--soil", "peat"]);
+    let (code, _, err) = tilth(&["run", "--robot", "awd", "--soil", "peat"]);
     assert_eq!(code, 2);
     assert!(err.contains("soil") && err.contains("peat"), "{err}");
     let (code, _, err) = tilth(&["wheel", "--slip", "0.5:0.1:0.1"]);
@@ -124,9 +124,9 @@ fn series_csv_has_a_header_and_rows_every_interval() {
     let (code, _, err) = tilth(&[
         "run",
         "--robot",
-        "RWD2",
+        "rwd2",
         "--soil",
-        "sandy-loam",
+        "sandy_loam",
         "--speed-kmh",
         "8",
         "--distance-m",
@@ -168,7 +168,7 @@ fn wheel_rig_reproduces_the_constant_load_table() {
     let (code, out, err) = tilth(&[
         "wheel",
         "--soil",
-        "clayey-loam",
+        "clayey_loam",
         "--load-n",
         "1500",
         "--slip",
@@ -195,9 +195,9 @@ fn reference_tables_plug_in_and_give_similar_energy() {
     let base = [
         "run",
         "--robot",
-        "RWD2",
+        "rwd2",
         "--soil",
-        "sandy-loam",
+        "sandy_loam",
         "--set-depth-m",
         "0.074",
         "--speed-kmh",
@@ -237,7 +237,7 @@ fn a_gain_in_the_scenario_file_is_used_unless_the_flag_asks_for_auto() {
     let dir = std::env::temp_dir().join(format!("tilth-gain-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("s.json");
-    std::fs::write(&path, r#"{"robot": "RWD2", "soil": "sandy-loam", "cycle": {"speed_kmh": 6, "distance_m": 30}, "controller": {"p_gain": 4}}"#).unwrap();
+    std::fs::write(&path, r#"{"robot": "rwd2", "soil": "sandy_loam", "cycle": {"speed_kmh": 6, "distance_m": 30}, "controller": {"p_gain": 4}}"#).unwrap();
     let p = path.to_str().unwrap();
     let (code, out, err) = tilth(&["run", "--scenario", p, "--json"]);
     assert_eq!(code, 0, "{err}");
@@ -259,7 +259,7 @@ fn study_grid_reports_matrices_statistics_and_cases() {
     let grid = dir.join("grid.json");
     std::fs::write(
         &grid,
-        r#"{"robots": ["RWD2", "FWD1"], "soils": ["clayey-loam"], "set_depths_m": [0.03], "speeds_kmh": [8],
+        r#"{"robots": ["rwd2", "fwd1"], "soils": ["clayey_loam"], "set_depths_m": [0.03], "speeds_kmh": [8],
             "overrides": {"cycle": {"distance_m": 30}}, "p_gain": 10}"#,
     )
     .unwrap();
@@ -292,8 +292,8 @@ fn study_grid_reports_matrices_statistics_and_cases() {
     ] {
         assert!(cases[0].get(key).is_some(), "case lacks {key}");
     }
-    let rwd2 = cases.iter().find(|c| c["robot"] == "RWD2").unwrap();
-    let fwd1 = cases.iter().find(|c| c["robot"] == "FWD1").unwrap();
+    let rwd2 = cases.iter().find(|c| c["robot"] == "rwd2").unwrap();
+    let fwd1 = cases.iter().find(|c| c["robot"] == "fwd1").unwrap();
     assert_eq!(
         (rwd2["success"].as_bool(), fwd1["failure_reason"].as_str()),
         (Some(true), Some("did_not_move"))
@@ -303,13 +303,13 @@ fn study_grid_reports_matrices_statistics_and_cases() {
     assert!(v["wall_time_s"].as_f64().unwrap() > 0.0);
     let md = std::fs::read_to_string(&out_md).unwrap();
     assert!(
-        md.contains("**FWD1 on clayey-loam**") && md.contains("✗ no move"),
+        md.contains("**FWD1 on clayey_loam**") && md.contains("✗ no move"),
         "{md}"
     );
     // A bad grid names the case and the field.
     std::fs::write(
         &grid,
-        r#"{"robots": ["RWD2"], "soils": ["peat"], "set_depths_m": [0.03], "speeds_kmh": [8]}"#,
+        r#"{"robots": ["rwd2"], "soils": ["peat"], "set_depths_m": [0.03], "speeds_kmh": [8]}"#,
     )
     .unwrap();
     let (code, _, err) = tilth(&["study", "--grid", grid.to_str().unwrap()]);

@@ -6,16 +6,17 @@ use tilth::sim::control::CycleReference;
 use tilth::sim::engine::{self, ix};
 use tilth::sim::kinematics::Rotation;
 use tilth::sim::model::{G, Model};
+use tilth::sim::presets::{RobotPreset, SoilPreset};
 use tilth::sim::terrain::Terrain;
-use tilth::sim::{FailureReason, Outcome, Scenario, Unobserved, presets, simulate, spec};
+use tilth::sim::validate::ValidScenario;
+use tilth::sim::{FailureReason, Outcome, Unobserved, simulate, spec};
 
-fn scenario(robot: &str, soil: &str, set_depth_m: f64, speed_kmh: f64) -> Scenario {
+fn scenario(robot: &str, soil: &str, set_depth_m: f64, speed_kmh: f64) -> ValidScenario {
     spec::resolve(&json!({
         "robot": robot,
         "soil": soil,
         "implement": {"set_depth_m": set_depth_m},
         "cycle": {"speed_kmh": speed_kmh},
-        "numerics": {"series_interval_s": null},
     }))
     .unwrap()
 }
@@ -33,8 +34,8 @@ fn run(robot: &str, soil: &str, set_depth_m: f64, speed_kmh: f64) -> Outcome {
 /// wheel and the hook (lever 1.3 of 1.5 m), the robot on its two axles and carries the hook load.
 #[test]
 fn settled_loads_balance_the_weights_and_the_moments() {
-    for robot in ["RWD2", "AWD"] {
-        let s = scenario(robot, "clayey-loam", 0.074, 8.0);
+    for robot in ["rwd2", "awd"] {
+        let s = scenario(robot, "clayey_loam", 0.074, 8.0);
         let m = Model::new(&s);
         let mut y = engine::initial_state(&m);
         let front_x = m.initial_exit_index(m.front_wheel.x);
@@ -129,8 +130,8 @@ fn settled_loads_balance_the_weights_and_the_moments() {
 /// on both soils.
 #[test]
 fn energy_balance_closes_for_every_robot_and_soil() {
-    for robot in presets::ROBOTS {
-        for soil in presets::SOILS {
+    for robot in RobotPreset::ALL.iter().map(|r| r.name()) {
+        for soil in SoilPreset::ALL.iter().map(|s| s.name()) {
             let o = run(robot, soil, 0.074, 8.0);
             let r = o.energy_balance_residual.expect("a main cycle ran");
             assert!(r.abs() < 1e-3, "{robot} on {soil}: residual {r}");
@@ -151,7 +152,7 @@ fn energy_balance_closes_for_every_robot_and_soil() {
 
 #[test]
 fn the_same_scenario_gives_the_same_numbers() {
-    let s = spec::resolve(&json!({"robot": "RWD1", "soil": "sandy-loam", "implement": {"set_depth_m": 0.1}, "cycle": {"speed_kmh": 6}})).unwrap();
+    let s = spec::resolve(&json!({"robot": "rwd1", "soil": "sandy_loam", "implement": {"set_depth_m": 0.1}, "cycle": {"speed_kmh": 6}})).unwrap();
     let a = simulate(&s, &mut Unobserved).unwrap();
     let b = simulate(&s, &mut Unobserved).unwrap();
     assert_eq!(
@@ -164,7 +165,7 @@ fn the_same_scenario_gives_the_same_numbers() {
 #[test]
 fn fwd1_cannot_move_on_clayey_loam() {
     for depth in [0.03, 0.074] {
-        let o = run("FWD1", "clayey-loam", depth, 8.0);
+        let o = run("fwd1", "clayey_loam", depth, 8.0);
         assert!(!o.success);
         assert_eq!(
             o.failure_reason,
@@ -177,7 +178,7 @@ fn fwd1_cannot_move_on_clayey_loam() {
 
 #[test]
 fn awd_does_the_heaviest_job_on_clayey_loam() {
-    let o = run("AWD", "clayey-loam", 0.114, 10.0);
+    let o = run("awd", "clayey_loam", 0.114, 10.0);
     assert!(o.success, "{:?}", o.failure_detail);
     // Actual depth ≈ 15 cm (the study's deepest case) and a plausible consumption.
     let c = o.constant_speed.unwrap();
@@ -188,10 +189,10 @@ fn awd_does_the_heaviest_job_on_clayey_loam() {
 #[test]
 fn lighter_rear_axle_slips_more_on_sandy_loam() {
     // RWD1 has 60 % of its weight on the driven rear axle, RWD2 70 %.
-    let rwd1 = run("RWD1", "sandy-loam", 0.114, 10.0)
+    let rwd1 = run("rwd1", "sandy_loam", 0.114, 10.0)
         .constant_speed
         .unwrap();
-    let rwd2 = run("RWD2", "sandy-loam", 0.114, 10.0)
+    let rwd2 = run("rwd2", "sandy_loam", 0.114, 10.0)
         .constant_speed
         .unwrap();
     assert!(
@@ -204,7 +205,7 @@ fn lighter_rear_axle_slips_more_on_sandy_loam() {
 
 #[test]
 fn cancellation_stops_a_run() {
-    let s = scenario("AWD", "sandy-loam", 0.074, 8.0);
+    let s = scenario("awd", "sandy_loam", 0.074, 8.0);
     let mut calls = 0;
     let mut observer = |p: tilth::sim::Progress| {
         calls += 1;
@@ -227,7 +228,7 @@ fn cancellation_stops_a_run() {
 #[test]
 fn resuming_a_settled_state_changes_nothing() {
     use tilth::sim::run::{Settled, run_model, run_settled};
-    let s = scenario("RWD1", "clayey-loam", 0.074, 6.0);
+    let s = scenario("rwd1", "clayey_loam", 0.074, 6.0);
     let mut m = Model::new(&s);
     let settled = Settled::new(&m, &mut Unobserved).unwrap().expect("settles");
     for gain in [3.0, 20.0] {

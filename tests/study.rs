@@ -4,19 +4,22 @@
 use std::sync::atomic::AtomicBool;
 
 use serde_json::json;
-use tilth::sim::calibrate::{self, DEPTH_TOLERANCE_M, DepthChoice, GainChoice};
-use tilth::sim::{FailureReason, Unobserved, spec};
-use tilth::study::{self, CaseInput, CaseList, StudySpec, paper, report};
+use tilth::sim::calibrate::DEPTH_TOLERANCE_M;
+use tilth::sim::request::{self, SimulateRequest};
+use tilth::sim::{FailureReason, Unobserved};
+use tilth::study::{self, CaseList, StudySpec, paper, report};
 
-fn case(robot: &str, soil: &str, depth: f64, speed: f64) -> CaseInput {
-    CaseInput {
-        scenario: json!({"robot": robot, "soil": soil, "cycle": {"speed_kmh": speed}, "numerics": {"series_interval_s": null}}),
-        target_depth_m: Some(depth),
-        p_gain: GainChoice::AUTO,
-    }
+fn case(robot: &str, soil: &str, depth: f64, speed: f64) -> SimulateRequest {
+    SimulateRequest::from_json(&json!({
+        "scenario": {"robot": robot, "soil": soil, "cycle": {"speed_kmh": speed}},
+        "target_depth_m": depth,
+        "p_gain": "auto",
+        "output": {"series_interval_s": null},
+    }))
+    .unwrap()
 }
 
-fn run(cases: Vec<CaseInput>) -> Vec<study::CaseResult> {
+fn run(cases: Vec<SimulateRequest>) -> Vec<study::CaseResult> {
     let cases = study::expand(&StudySpec::Cases(CaseList { cases })).unwrap();
     study::run(&cases, None, &|_| {}, &AtomicBool::new(false)).unwrap()
 }
@@ -25,18 +28,18 @@ fn run(cases: Vec<CaseInput>) -> Vec<study::CaseResult> {
 #[test]
 fn deciding_cells_of_the_success_matrix() {
     let cells = [
-        ("FWD1", "sandy-loam", 0.05, 4.0),
-        ("FWD1", "sandy-loam", 0.05, 10.0),
-        ("FWD1", "sandy-loam", 0.10, 4.0),
-        ("FWD1", "sandy-loam", 0.10, 10.0),
-        ("FWD2", "sandy-loam", 0.10, 6.0),
-        ("FWD2", "sandy-loam", 0.15, 6.0),
-        ("FWD1", "clayey-loam", 0.05, 8.0),
-        ("FWD2", "clayey-loam", 0.05, 10.0),
-        ("FWD2", "clayey-loam", 0.10, 10.0),
-        ("RWD1", "clayey-loam", 0.10, 10.0),
-        ("RWD1", "clayey-loam", 0.15, 6.0),
-        ("RWD1", "clayey-loam", 0.15, 10.0),
+        ("fwd1", "sandy_loam", 0.05, 4.0),
+        ("fwd1", "sandy_loam", 0.05, 10.0),
+        ("fwd1", "sandy_loam", 0.10, 4.0),
+        ("fwd1", "sandy_loam", 0.10, 10.0),
+        ("fwd2", "sandy_loam", 0.10, 6.0),
+        ("fwd2", "sandy_loam", 0.15, 6.0),
+        ("fwd1", "clayey_loam", 0.05, 8.0),
+        ("fwd2", "clayey_loam", 0.05, 10.0),
+        ("fwd2", "clayey_loam", 0.10, 10.0),
+        ("rwd1", "clayey_loam", 0.10, 10.0),
+        ("rwd1", "clayey_loam", 0.15, 6.0),
+        ("rwd1", "clayey_loam", 0.15, 10.0),
     ];
     let results = run(cells.iter().map(|&(r, s, d, v)| case(r, s, d, v)).collect());
     let published = paper::published();
@@ -64,7 +67,7 @@ fn deciding_cells_of_the_success_matrix() {
         }
     }
     // FWD1 on clayey loam "is unable to move at all".
-    let fwd1 = report::find(&results, "FWD1", "clayey-loam", 0.05, 8.0).unwrap();
+    let fwd1 = report::find(&results, "fwd1", "clayey_loam", 0.05, 8.0).unwrap();
     assert_eq!(fwd1.outcome.failure_reason, Some(FailureReason::DidNotMove));
     assert!(paper::matrix_differences(&published, &results).is_empty());
 }
@@ -74,32 +77,29 @@ fn deciding_cells_of_the_success_matrix() {
 #[test]
 fn calibration_hits_the_depth_and_finds_the_lowest_gain() {
     for (robot, soil, depth, speed) in [
-        ("AWD", "sandy-loam", 0.10, 8.0),
-        ("RWD2", "clayey-loam", 0.05, 6.0),
+        ("awd", "sandy_loam", 0.10, 8.0),
+        ("rwd2", "clayey_loam", 0.05, 6.0),
     ] {
-        let s = spec::resolve(&json!({"robot": robot, "soil": soil, "cycle": {"speed_kmh": speed}, "numerics": {"series_interval_s": null}})).unwrap();
-        let c = calibrate::calibrate(
-            &s,
-            DepthChoice::Target(depth),
-            GainChoice::AUTO,
-            &mut Unobserved,
-        )
-        .unwrap();
+        let r = case(robot, soil, depth, speed).validate().unwrap();
+        let c = request::execute(&r, &mut Unobserved).unwrap();
         assert!(c.outcome.success, "{robot} {soil}");
         let actual = c.outcome.constant_speed.unwrap().tine_depth_m;
         assert!(
             (actual - depth).abs() <= DEPTH_TOLERANCE_M,
             "{robot} on {soil}: {actual} for {depth}"
         );
-        assert_eq!(c.outcome.p_gain, c.scenario.controller.p_gain);
+        assert_eq!(c.outcome.p_gain, c.calibration.p_gain);
         // 10 % lower gain, same set depth: no longer reaches the target.
-        let lower = calibrate::calibrate(
-            &c.scenario,
-            DepthChoice::Set,
-            GainChoice::Fixed(c.outcome.p_gain / 1.1),
-            &mut Unobserved,
-        )
-        .unwrap();
+        let mut fixed = case(robot, soil, depth, speed);
+        fixed.target_depth_m = None;
+        fixed.p_gain = Some(request::GainChoice::Fixed(c.outcome.p_gain / 1.1));
+        fixed.scenario.implement = Some(tilth::sim::spec::PartSpec::Patch(
+            tilth::sim::scenario::ImplementPatch {
+                set_depth_m: Some(c.calibration.set_depth_m),
+                ..Default::default()
+            },
+        ));
+        let lower = request::execute(&fixed.validate().unwrap(), &mut Unobserved).unwrap();
         assert!(
             !lower.outcome.success,
             "{robot} on {soil}: gain {} is not the lowest",
@@ -107,9 +107,9 @@ fn calibration_hits_the_depth_and_finds_the_lowest_gain() {
         );
         // The calibration ran short probes: well under ten full cycles of simulated time.
         assert!(
-            c.effort.simulated_s < 10.0 * c.outcome.simulated_time_s,
+            c.calibration.effort.simulated_s < 10.0 * c.outcome.simulated_time_s,
             "{:?}",
-            c.effort
+            c.calibration.effort
         );
     }
 }

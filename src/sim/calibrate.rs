@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use super::model::Model;
 use super::outcome::{FailureReason, Outcome};
+use super::request::{DepthChoice, GainChoice, ValidRequest};
 use super::run::{self, EarlyStop, Observer, Probe, Settled, SimError};
-use super::scenario::Scenario;
 
 /// The gain ladder of the upward search (MODEL §11.3), the last one being the highest gain tried.
 pub const GAIN_LADDER: [f64; 9] = [1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0, 30.0];
@@ -31,35 +31,6 @@ const DEPTH_SLOPE: f64 = 1.03;
 const DEPTH_WINDOW_S: f64 = 8.0;
 /// Typical sinkage of robot and harrow at the tines: first guess of actual − set depth.
 const FIRST_DEPTH_OFFSET_M: f64 = 0.032;
-
-/// How the P gain of a run is chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum GainChoice {
-    /// The lowest gain with which the run succeeds (written `"auto"`).
-    Auto(AutoMarker),
-    Fixed(f64),
-}
-
-/// The literal `"auto"`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum AutoMarker {
-    Auto,
-}
-
-impl GainChoice {
-    pub const AUTO: GainChoice = GainChoice::Auto(AutoMarker::Auto);
-}
-
-/// How the tine depth of a run is chosen.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum DepthChoice {
-    /// Use the scenario's set depth as it is.
-    Set,
-    /// Find the set depth whose actual average depth over the constant-speed section is this.
-    Target(f64),
-}
 
 /// Runs and simulated time a calibration spent.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -96,13 +67,18 @@ pub struct GainSearch {
     pub failure_reason: Option<FailureReason>,
 }
 
-/// A calibrated run: the scenario as run, its outcome and what the calibration found.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Calibrated {
-    pub scenario: Scenario,
-    pub outcome: Outcome,
+/// What a calibration found and cost, and the set depth and gain the final run used.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    /// Set depth of the final run (the request's, or the calibrated one).
+    pub set_depth_m: f64,
+    /// P gain of the final run (the request's, or the one the search found).
+    pub p_gain: f64,
+    /// The depth calibration, when the request asked for a target depth.
     pub depth: Option<DepthCalibration>,
+    /// The gain search, when the request asked for `"auto"`.
     pub gain: Option<GainSearch>,
+    /// Runs and simulated time in all, the final run included.
     pub effort: Effort,
 }
 
@@ -257,13 +233,12 @@ fn search_gain(
 /// searched again (at most twice). Every gain probe and the full run resume one settled state
 /// per depth (see [`Settled`]).
 pub fn calibrate(
-    scenario: &Scenario,
-    depth: DepthChoice,
-    gain: GainChoice,
+    request: &ValidRequest,
     observer: &mut dyn Observer,
-) -> Result<Calibrated, SimError> {
-    scenario.validate()?;
-    let mut m = Model::new(scenario);
+) -> Result<(Calibration, Outcome), SimError> {
+    let (depth, gain) = (request.depth(), request.gain());
+    let mut m = Model::new(request.scenario());
+    m.record_series(request.output().series_interval_s);
     let mut effort = Effort::default();
     let mut depth_result = None;
     let mut gain_result: Option<GainSearch> = None;
@@ -319,14 +294,14 @@ pub fn calibrate(
     if let (Some(d), Some(c)) = (depth_result.as_mut(), &outcome.constant_speed) {
         d.converged = (d.target_depth_m - c.tine_depth_m).abs() <= DEPTH_TOLERANCE_M;
     }
-    let mut scenario = scenario.clone();
-    scenario.implement.set_depth_m = m.set_depth_m;
-    scenario.controller.p_gain = m.p_gain;
-    Ok(Calibrated {
-        scenario,
+    Ok((
+        Calibration {
+            set_depth_m: m.set_depth_m,
+            p_gain: m.p_gain,
+            depth: depth_result,
+            gain: gain_result,
+            effort,
+        },
         outcome,
-        depth: depth_result,
-        gain: gain_result,
-        effort,
-    })
+    ))
 }

@@ -8,10 +8,11 @@ use super::kinematics::Vec2;
 use super::motor_loss::{self, MotorRating};
 use super::nmc_pack;
 use super::powertrain::{AxleDrive, MotorModel};
-use super::scenario::{Drive, Motor, PitchMomentArms, Scenario, SecondPass, Soil, TineAngle};
+use super::scenario::{Drive, Motor, PitchMomentArms, SecondPass, Soil, TineAngle};
 use super::table::{Table1, Table2};
 use super::terrain::{Cell, MultipassConstants};
 use super::tine::TineSoil;
+use super::validate::ValidScenario;
 use super::wheel_soil::{ContactSoil, Rule, TireConstants};
 
 /// Gravity [m/s²] (MODEL §1.3).
@@ -27,7 +28,7 @@ pub const SPAWN_DEPTH_M: f64 = 0.001;
 const SLIP_BLEND_PER_RADIUS_ROBOT: f64 = 1.75;
 const SLIP_BLEND_PER_RADIUS_HARROW: f64 = 1.90;
 /// Extra ground beyond the end of the cycle (MODEL §2.6: `cycle_dist` = 3 + 100 + decel + 10).
-const GRID_MARGIN_M: f64 = 10.0;
+pub const GRID_MARGIN_M: f64 = 10.0;
 
 /// One tine row in the harrow frame, relative to the hitch pin.
 #[derive(Debug, Clone, Copy)]
@@ -108,7 +109,7 @@ pub struct Model {
 fn motor_model(m: &Motor) -> MotorModel {
     let rating = MotorRating {
         max_torque_nm: m.max_torque_nm,
-        max_power_w: m.max_power_kw * 1000.0,
+        max_power_w: m.max_power_w,
         max_speed_rad_s: m.max_speed_rad_s,
     };
     let torque_curve = match &m.torque_curve {
@@ -135,11 +136,11 @@ fn motor_model(m: &Motor) -> MotorModel {
 pub fn contact_soil(soil: &Soil) -> ContactSoil {
     ContactSoil::new(
         soil.cohesion_pa,
-        soil.cohesive_modulus,
-        soil.frictional_modulus,
+        soil.cohesive_modulus_k_c,
+        soil.frictional_modulus_k_phi,
         soil.friction_angle_deg.to_radians(),
-        soil.shear_modulus_m,
-        soil.unit_weight_n_m3,
+        soil.shear_deformation_modulus_m,
+        soil.unit_weight_n_per_m3,
     )
 }
 
@@ -147,20 +148,20 @@ pub fn contact_soil(soil: &Soil) -> ContactSoil {
 pub fn tire_constants(soil: &Soil) -> TireConstants {
     let k = &soil.contact;
     TireConstants {
-        c0: k.c0,
-        c1: k.c1,
-        n0: k.n0,
-        n1: k.n1,
+        c0: k.max_stress_angle_c0,
+        c1: k.max_stress_angle_c1,
+        n0: k.sinkage_exponent_n0,
+        n1: k.sinkage_exponent_n1,
         exit_angle_rad: k.exit_angle_deg.to_radians(),
-        theta_m_max: k.theta_m_max_factor,
+        theta_m_max: k.max_stress_angle_cap,
         slip_tolerance: k.skid_blend_width,
         blend_exponent: k.skid_blend_exponent,
     }
 }
 
 impl Model {
-    /// Prepares a scenario that has passed [`Scenario::validate`].
-    pub fn new(s: &Scenario) -> Model {
+    /// Prepares a validated scenario; it records no time series until [`Model::record_series`].
+    pub fn new(s: &ValidScenario) -> Model {
         let r = &s.robot;
         let imp = &s.implement;
         let soil = &s.soil;
@@ -253,26 +254,11 @@ impl Model {
         let c = &s.cycle;
         let pre = &c.pre_cycle;
         let pre_speed = pre.speed_kmh / 3.6;
-        let pre_accel_time = pre_speed / pre.acceleration_m_s2;
         let pre_decel_time = pre_speed / pre.deceleration_m_s2;
-        let pre_accel_dist = 0.5 * pre.acceleration_m_s2 * pre_accel_time.powi(2);
         let pre_decel_dist = 0.5 * pre.deceleration_m_s2 * pre_decel_time.powi(2);
-        let pre_cruise_time = (pre.distance_m - pre_accel_dist - pre_decel_dist) / pre_speed;
         let speed = c.speed_kmh / 3.6;
-        let accel_time = speed / c.acceleration_m_s2;
-        let decel_time = speed / c.deceleration_m_s2;
-        let accel_dist = 0.5 * c.acceleration_m_s2 * accel_time.powi(2);
-        let decel_dist = 0.5 * c.deceleration_m_s2 * decel_time.powi(2);
-        let cycle_total_time = c.settle_time_s
-            + pre_accel_time
-            + pre_cruise_time
-            + pre_decel_time
-            + c.main_cycle_delay_s
-            + accel_time
-            + (c.distance_m - accel_dist).max(0.0) / speed
-            + decel_time
-            + c.end_delay_s;
-        let cycle_dist = START_X_M + pre.distance_m + c.distance_m + decel_dist + GRID_MARGIN_M;
+        let cycle_total_time = c.nominal_time_s();
+        let cycle_dist = c.ground_length_m();
         let grid_points = (cycle_dist / s.numerics.ground_resolution_m).floor() as usize + 1;
 
         let h = s.numerics.time_step_s;
@@ -291,7 +277,7 @@ impl Model {
             front_drive,
             rear_drive,
             battery,
-            initial_sod: 1.0 - r.battery.initial_soc,
+            initial_sod: 1.0 - r.battery.initial_state_of_charge,
             auxiliary_w: r.auxiliary_power_w,
             cog_height: r.cog_height_m,
             harrow_mass: imp.mass_kg,
@@ -312,20 +298,20 @@ impl Model {
             tire,
             tine_soil: TineSoil {
                 cohesion_pa: soil.cohesion_pa,
-                density_kg_m3: soil.unit_weight_n_m3 / G,
+                density_kg_m3: soil.unit_weight_n_per_m3 / G,
                 friction_angle_rad: soil.friction_angle_deg * deg,
-                tine_friction: soil.tine_friction,
+                tine_friction: soil.tine_friction_coefficient,
             },
             virgin: Cell {
                 height_m: 0.0,
-                unit_weight_n_m3: soil.unit_weight_n_m3,
+                unit_weight_n_m3: soil.unit_weight_n_per_m3,
                 cohesion_pa: soil.cohesion_pa,
-                shear_modulus_m: soil.shear_modulus_m,
+                shear_modulus_m: soil.shear_deformation_modulus_m,
             },
             multipass: MultipassConstants {
-                k1: soil.multipass.k1,
-                k2: soil.multipass.k2,
-                k3: soil.multipass.k3,
+                k1: soil.multipass.slip_scale_k1,
+                k2: soil.multipass.compaction_k2,
+                k3: soil.multipass.pass_increment_k3,
             },
             slip_blend_robot: SLIP_BLEND_PER_RADIUS_ROBOT * r.wheel_radius_m,
             slip_blend_harrow: SLIP_BLEND_PER_RADIUS_HARROW * imp.wheel_radius_m,
@@ -360,15 +346,17 @@ impl Model {
             ),
             grid_points,
             grid_resolution: s.numerics.ground_resolution_m,
-            series_every: s
-                .numerics
-                .series_interval_s
-                .map(|dt| ((dt / h).round() as u64).max(1)),
+            series_every: None,
             stall_timeout_s: s.numerics.stall_timeout_s,
             reference_tine_angle: s.options.tine_angle == TineAngle::Reference,
             second_pass_rear: s.options.second_pass == SecondPass::RearWheel,
             continuous_pitch_arms: s.options.pitch_moment_arms == PitchMomentArms::Continuous,
         }
+    }
+
+    /// Records the time series every `interval_s` (rounded to whole steps).
+    pub fn record_series(&mut self, interval_s: Option<f64>) {
+        self.series_every = interval_s.map(|dt| ((dt / self.h).round() as u64).max(1));
     }
 
     /// Moves every tine row to a new set depth (the calibration's knob, MODEL §12 D24).

@@ -6,15 +6,10 @@ use super::energy::{EnergyWindow, kwh_per_ha};
 use super::engine::{self, Discrete, State, StepError, ix};
 use super::model::Model;
 use super::outcome::{ConstantSpeed, FailureReason, Outcome, Series};
-use super::scenario::{Scenario, ScenarioError};
 use super::terrain::Terrain;
+use super::validate::{ValidScenario, ValidationErrors};
 
-/// Version of the model's numbers: bump when a change alters results.
-pub const MODEL_VERSION: &str = concat!(
-    "tilth ",
-    env!("CARGO_PKG_VERSION"),
-    " (eAgriBot V4 reference model)"
-);
+pub use super::request::MODEL_VERSION;
 
 /// How often the observer hears from a run, in steps.
 const PROGRESS_EVERY: u64 = 1000;
@@ -65,7 +60,7 @@ impl<F: FnMut(Progress) -> Flow> Observer for F {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
     #[error(transparent)]
-    Invalid(#[from] ScenarioError),
+    Invalid(#[from] ValidationErrors),
     #[error("the run was cancelled")]
     Cancelled,
 }
@@ -158,9 +153,11 @@ enum End {
     OffGrid(String),
 }
 
-/// Validates and runs a scenario.
-pub fn simulate(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Outcome, SimError> {
-    scenario.validate()?;
+/// Runs a validated scenario as it is (its set depth and gain), recording no time series.
+pub fn simulate(
+    scenario: &ValidScenario,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, SimError> {
     let model = Model::new(scenario);
     run_model(&model, observer)
 }

@@ -1,268 +1,293 @@
-//! Scenarios as users write them: each part is a preset's name or an object with an optional
-//! `preset` and the fields it overrides, e.g.
-//! `{"robot": "RWD2", "soil": "clayey-loam", "implement": {"set_depth_m": 0.074}}`.
-//! [`resolve`] turns that into a complete, validated [`Scenario`].
+//! Scenarios as users write them: a [`ScenarioSpec`] names presets and patches them, e.g.
+//! `{"robot": "rwd2", "soil": "clayey_loam", "implement": {"set_depth_m": 0.074}}`.
+//!
+//! Resolution, part by part, in layers (each layer is merged with the rules of `sim::patch`):
+//! 1. the part's default preset, if it has one (`implement`: `paper_harrow`, `cycle`: `paper`;
+//!    `robot` and `soil` have none and must be given);
+//! 2. the part of the whole-scenario preset named by `preset`, if any;
+//! 3. the user's part.
+//!
+//! A part given as a preset name, or as an object with `preset`, starts afresh from that preset;
+//! an object without `preset` patches the layer underneath (or, with nothing underneath, must
+//! give every field). The controller's traction-control slip limits default to the tabulated
+//! ones of the preset robot on the preset soil (MODEL §1.5); `numerics` and `options` default to
+//! tilth's.
 
-use serde::de::DeserializeOwned;
-use serde_json::{Map, Value};
+use serde::de::{self, Deserializer, MapAccess, Visitor};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
-use super::presets;
-use super::scenario::{FieldError, Scenario, ScenarioError};
+use super::patch::{Patch, present};
+use super::presets::{self, CyclePreset, ImplementPreset, RobotPreset, ScenarioPreset, SoilPreset};
+use super::scenario::*;
+use super::validate::{Code, FieldError, ValidScenario, ValidationErrors};
 
-const PARTS: [&str; 7] = [
-    "robot",
-    "soil",
-    "implement",
-    "cycle",
-    "controller",
-    "numerics",
-    "options",
-];
-
-/// Parses and resolves a JSON scenario text.
-pub fn resolve_str(text: &str) -> Result<Scenario, ScenarioError> {
-    let value: Value = serde_json::from_str(text)
-        .map_err(|e| FieldError::new("$", format!("not valid JSON: {e}")))?;
-    resolve(&value)
+/// A part of a scenario: a preset's name, or a patch (which may name its own preset).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum PartSpec<N, P> {
+    Preset(N),
+    Patch(P),
 }
 
-/// Resolves presets and overrides into a complete scenario and validates it.
-pub fn resolve(spec: &Value) -> Result<Scenario, ScenarioError> {
-    let Value::Object(user) = spec else {
-        return Err(FieldError::new("$", "a scenario must be a JSON object").into());
-    };
-    // A whole-scenario preset is the base the user's parts are merged over.
-    let mut spec = Map::new();
-    if let Some(name) = user.get("preset") {
-        let name = name
-            .as_str()
-            .ok_or_else(|| FieldError::new("preset", "must be a string"))?;
-        let Some(Value::Object(base)) = presets::scenario(name) else {
-            return Err(FieldError::new(
-                "preset",
-                format!(
-                    "unknown scenario preset \"{name}\"; known: {}",
-                    presets::SCENARIOS.join(", ")
-                ),
-            )
-            .into());
-        };
-        spec = base;
-    }
-    let mut errors = Vec::new();
-    for (key, value) in user {
-        if key == "preset" {
-            continue;
-        }
-        if !PARTS.contains(&key.as_str()) {
-            errors.push(FieldError::new(
-                key.clone(),
-                format!(
-                    "unknown field; expected one of preset, {}",
-                    PARTS.join(", ")
-                ),
-            ));
-            continue;
-        }
-        match (spec.get_mut(key), value) {
-            (Some(base @ Value::Object(_)), Value::Object(_)) => merge(base, value),
-            // Overrides of a part the scenario preset names by preset: keep that preset.
-            (Some(Value::String(name)), Value::Object(o)) if !o.contains_key("preset") => {
-                let mut part = o.clone();
-                part.insert("preset".into(), Value::String(name.clone()));
-                spec.insert(key.clone(), Value::Object(part));
+impl<'de, N: Deserialize<'de>, P: Deserialize<'de>> Deserialize<'de> for PartSpec<N, P> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct PartVisitor<N, P>(std::marker::PhantomData<(N, P)>);
+        impl<'de, N: Deserialize<'de>, P: Deserialize<'de>> Visitor<'de> for PartVisitor<N, P> {
+            type Value = PartSpec<N, P>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a preset name or an object of fields")
             }
-            _ => {
-                spec.insert(key.clone(), value.clone());
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                N::deserialize(de::value::StrDeserializer::<E>::new(v)).map(PartSpec::Preset)
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+                P::deserialize(de::value::MapAccessDeserializer::new(map)).map(PartSpec::Patch)
             }
         }
+        d.deserialize_any(PartVisitor(std::marker::PhantomData))
     }
-    if !errors.is_empty() {
-        return Err(ScenarioError { errors });
-    }
-
-    let robot = part(&spec, "robot", None, presets::robot, &presets::ROBOTS);
-    let soil = part(&spec, "soil", None, presets::soil, &presets::SOILS);
-    let implement = part(
-        &spec,
-        "implement",
-        Some("paper-harrow"),
-        presets::implement,
-        &presets::IMPLEMENTS,
-    );
-    let cycle = part(
-        &spec,
-        "cycle",
-        Some("paper"),
-        presets::cycle,
-        &presets::CYCLES,
-    );
-    let limits = match (&robot, &soil) {
-        (Ok((_, Some(r))), Ok((_, Some(s)))) => presets::slip_limits(r, s),
-        _ => None,
-    };
-    let controller = part_with_base(&spec, "controller", presets::controller(limits));
-    let numerics = part_with_base(&spec, "numerics", to_value(presets::numerics()));
-    let options = part_with_base(&spec, "options", to_value(presets::options()));
-
-    fn take<T>(r: Result<T, FieldError>, errors: &mut Vec<FieldError>) -> Option<T> {
-        r.map_err(|e| errors.push(e)).ok()
-    }
-    let robot = take(robot.map(|(r, _)| r), &mut errors);
-    let soil = take(soil.map(|(s, _)| s), &mut errors);
-    let implement = take(implement.map(|(i, _)| i), &mut errors);
-    let cycle = take(cycle.map(|(c, _)| c), &mut errors);
-    // Without a robot and a soil the controller's missing limits would only repeat that error.
-    let controller = if robot.is_some() && soil.is_some() {
-        take(controller, &mut errors)
-    } else {
-        None
-    };
-    let numerics = take(numerics, &mut errors);
-    let options = take(options, &mut errors);
-    let (
-        Some(robot),
-        Some(soil),
-        Some(implement),
-        Some(cycle),
-        Some(controller),
-        Some(numerics),
-        Some(options),
-    ) = (robot, soil, implement, cycle, controller, numerics, options)
-    else {
-        return Err(ScenarioError { errors });
-    };
-    let scenario = Scenario {
-        robot,
-        soil,
-        implement,
-        cycle,
-        controller,
-        numerics,
-        options,
-    };
-    scenario.validate()?;
-    Ok(scenario)
 }
 
-fn to_value<T: serde::Serialize>(v: T) -> Value {
-    serde_json::to_value(v).expect("preset types serialize to JSON")
+/// A scenario as users write it: presets and patches (see the module docs for the rules).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// A whole-scenario preset the parts below are merged over.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    #[schema(value_type = ScenarioPreset)]
+    pub preset: Option<ScenarioPreset>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    #[schema(value_type = PartSpec<RobotPreset, RobotPatch>)]
+    pub robot: Option<PartSpec<RobotPreset, RobotPatch>>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    #[schema(value_type = PartSpec<SoilPreset, SoilPatch>)]
+    pub soil: Option<PartSpec<SoilPreset, SoilPatch>>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    #[schema(value_type = PartSpec<ImplementPreset, ImplementPatch>)]
+    pub implement: Option<PartSpec<ImplementPreset, ImplementPatch>>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    #[schema(value_type = PartSpec<CyclePreset, CyclePatch>)]
+    pub cycle: Option<PartSpec<CyclePreset, CyclePatch>>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    #[schema(value_type = ControllerPatch)]
+    pub controller: Option<ControllerPatch>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    #[schema(value_type = NumericsPatch)]
+    pub numerics: Option<NumericsPatch>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    #[schema(value_type = ModelOptionsPatch)]
+    pub options: Option<ModelOptionsPatch>,
 }
 
-/// Overlays `over` onto `base`: objects merge key by key, anything else replaces.
-pub fn merge(base: &mut Value, over: &Value) {
-    match (base, over) {
-        (Value::Object(b), Value::Object(o)) => {
-            for (k, v) in o {
-                match b.get_mut(k) {
-                    Some(slot @ Value::Object(_)) if v.is_object() => merge(slot, v),
-                    _ => {
-                        b.insert(k.clone(), v.clone());
-                    }
+/// A patch that may name the preset it starts from.
+pub trait PresetPatch<N>: Patch {
+    fn preset(&self) -> Option<N>;
+}
+
+macro_rules! preset_patch {
+    ($($patch:ty => $preset:ty),*) => {
+        $(impl PresetPatch<$preset> for $patch {
+            fn preset(&self) -> Option<$preset> {
+                self.preset
+            }
+        })*
+    };
+}
+preset_patch!(RobotPatch => RobotPreset, SoilPatch => SoilPreset, ImplementPatch => ImplementPreset, CyclePatch => CyclePreset);
+
+/// A resolved but not yet validated scenario, with the presets it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    pub scenario: Scenario,
+    /// The robot's preset (`None`: given in full).
+    pub robot: Option<RobotPreset>,
+    pub soil: Option<SoilPreset>,
+    /// Whether a layer set `controller.p_gain` explicitly.
+    pub p_gain_given: bool,
+}
+
+impl ScenarioSpec {
+    /// The spec that gives `scenario` explicitly, every field, no preset.
+    pub fn explicit(scenario: &Scenario) -> ScenarioSpec {
+        ScenarioSpec {
+            preset: None,
+            robot: Some(PartSpec::Patch(RobotPatch::of(&scenario.robot))),
+            soil: Some(PartSpec::Patch(SoilPatch::of(&scenario.soil))),
+            implement: Some(PartSpec::Patch(ImplementPatch::of(&scenario.implement))),
+            cycle: Some(PartSpec::Patch(CyclePatch::of(&scenario.cycle))),
+            controller: Some(ControllerPatch::of(&scenario.controller)),
+            numerics: Some(NumericsPatch::of(&scenario.numerics)),
+            options: Some(ModelOptionsPatch::of(&scenario.options)),
+        }
+    }
+
+    /// Resolves presets and patches into a complete scenario (not yet validated); errors carry
+    /// pointers relative to the spec (`/robot/mass_kg`).
+    pub fn resolve(&self) -> Result<Resolved, ValidationErrors> {
+        let base = self.preset.map(presets::scenario).unwrap_or_default();
+        let layers = [&base, self];
+        let mut errors = Vec::new();
+        let robot = layered(
+            layers.map(|l| l.robot.as_ref()),
+            None,
+            presets::robot,
+            "/robot",
+            &mut errors,
+        );
+        let soil = layered(
+            layers.map(|l| l.soil.as_ref()),
+            None,
+            presets::soil,
+            "/soil",
+            &mut errors,
+        );
+        let implement = layered(
+            layers.map(|l| l.implement.as_ref()),
+            Some(ImplementPreset::PaperHarrow),
+            presets::implement,
+            "/implement",
+            &mut errors,
+        );
+        let cycle = layered(
+            layers.map(|l| l.cycle.as_ref()),
+            Some(CyclePreset::Paper),
+            presets::cycle,
+            "/cycle",
+            &mut errors,
+        );
+        let (robot_preset, soil_preset) = (
+            robot.as_ref().and_then(|r| r.1),
+            soil.as_ref().and_then(|s| s.1),
+        );
+        let limits = robot_preset
+            .zip(soil_preset)
+            .map(|(r, s)| presets::slip_limits(r, s));
+        let mut controller_patch = presets::controller(limits);
+        for l in layers {
+            if let Some(p) = &l.controller {
+                controller_patch.overlay(p);
+            }
+        }
+        let mut controller_errors = Vec::new();
+        let controller = controller_patch.build("/controller", &mut controller_errors);
+        for mut e in controller_errors {
+            if e.pointer.starts_with("/controller/slip_limit") {
+                e.reason = "is required: the traction-control slip limits are tabulated only for a preset robot on a preset soil".into();
+            }
+            // Without a robot and a soil the missing limits would only repeat that error.
+            if robot.is_some() && soil.is_some() {
+                errors.push(e);
+            }
+        }
+        let numerics = defaulted(layers.map(|l| l.numerics.as_ref()), presets::numerics());
+        let options = defaulted(layers.map(|l| l.options.as_ref()), presets::options());
+        let p_gain_given = layers
+            .iter()
+            .any(|l| l.controller.as_ref().is_some_and(|c| c.p_gain.is_some()));
+        match (robot, soil, implement, cycle, controller, numerics, options) {
+            (
+                Some((robot, robot_preset)),
+                Some((soil, soil_preset)),
+                Some((implement, _)),
+                Some((cycle, _)),
+                Some(controller),
+                numerics,
+                options,
+            ) if errors.is_empty() => Ok(Resolved {
+                scenario: Scenario {
+                    robot,
+                    soil,
+                    implement,
+                    cycle,
+                    controller,
+                    numerics,
+                    options,
+                },
+                robot: robot_preset,
+                soil: soil_preset,
+                p_gain_given,
+            }),
+            _ => Err(ValidationErrors { errors }),
+        }
+    }
+}
+
+/// A part with presets, resolved through its layers; returns it with the preset it started from.
+fn layered<N: Copy, P: PresetPatch<N>>(
+    layers: [Option<&PartSpec<N, P>>; 2],
+    default: Option<N>,
+    lookup: fn(N) -> P::Target,
+    pointer: &str,
+    errors: &mut Vec<FieldError>,
+) -> Option<(P::Target, Option<N>)> {
+    let mut current = default.map(|n| (lookup(n), Some(n)));
+    for layer in layers.into_iter().flatten() {
+        match layer {
+            PartSpec::Preset(n) => current = Some((lookup(*n), Some(*n))),
+            PartSpec::Patch(p) => match (p.preset(), current.as_mut()) {
+                (Some(n), _) => {
+                    let mut t = lookup(n);
+                    p.apply_to(&mut t);
+                    current = Some((t, Some(n)));
                 }
-            }
+                (None, Some((t, _))) => p.apply_to(t),
+                (None, None) => current = p.build(pointer, errors).map(|t| (t, None)),
+            },
         }
-        (b, o) => *b = o.clone(),
     }
-}
-
-/// A part that has named presets: returns the part and the preset's name, if one was used.
-fn part<T: DeserializeOwned + serde::Serialize>(
-    spec: &Map<String, Value>,
-    name: &str,
-    default_preset: Option<&str>,
-    lookup: fn(&str) -> Option<T>,
-    known: &[&str],
-) -> Result<(T, Option<String>), FieldError> {
-    let (preset, overrides) = match spec.get(name) {
-        None => (None, Map::new()),
-        Some(Value::String(s)) => (Some(s.clone()), Map::new()),
-        Some(Value::Object(o)) => {
-            let mut o = o.clone();
-            let preset = match o.remove("preset") {
-                None => None,
-                Some(Value::String(s)) => Some(s),
-                Some(_) => {
-                    return Err(FieldError::new(
-                        format!("{name}.preset"),
-                        "must be a string",
-                    ));
-                }
-            };
-            (preset, o)
-        }
-        Some(_) => {
-            return Err(FieldError::new(
-                name,
-                format!("must be a preset name ({}) or an object", known.join(", ")),
-            ));
-        }
-    };
-    let preset = preset.or(default_preset.map(str::to_owned));
-    let mut base = match &preset {
-        Some(p) => match lookup(p) {
-            Some(t) => to_value(t),
-            None => {
-                let field = if spec.get(name).is_some_and(Value::is_object) {
-                    format!("{name}.preset")
-                } else {
-                    name.to_owned()
-                };
-                return Err(FieldError::new(
-                    field,
-                    format!("unknown preset \"{p}\"; known: {}", known.join(", ")),
-                ));
-            }
-        },
-        None if overrides.is_empty() => {
-            return Err(FieldError::new(
-                name,
-                format!(
-                    "is required: a preset name ({}) or an object",
-                    known.join(", ")
-                ),
-            ));
-        }
-        None => Value::Object(Map::new()),
-    };
-    merge(&mut base, &Value::Object(overrides));
-    Ok((parse(name, base)?, preset))
-}
-
-/// A part without named presets: the defaults in `base`, overridden by the user's object.
-fn part_with_base<T: DeserializeOwned>(
-    spec: &Map<String, Value>,
-    name: &str,
-    mut base: Value,
-) -> Result<T, FieldError> {
-    match spec.get(name) {
-        None => {}
-        Some(o @ Value::Object(_)) => merge(&mut base, o),
-        Some(_) => return Err(FieldError::new(name, "must be an object")),
+    if current.is_none() && layers.iter().all(Option::is_none) {
+        errors.push(FieldError::new(
+            pointer,
+            Code::Required,
+            "is required: a preset name or an object of fields",
+        ));
     }
-    parse(name, base)
+    current
 }
 
-/// Deserializes a part, naming the offending field on failure.
-fn parse<T: DeserializeOwned>(name: &str, value: Value) -> Result<T, FieldError> {
-    serde_path_to_error::deserialize(value).map_err(|e| {
-        let path = e.path().to_string();
-        let mut field = if path == "." || path.is_empty() { name.to_owned() } else { format!("{name}.{path}") };
-        let mut reason = e.into_inner().to_string();
-        // serde says "missing field `x`" at the parent; name the field itself.
-        if let Some(missing) = reason.strip_prefix("missing field `").and_then(|r| r.strip_suffix('`')) {
-            field = format!("{field}.{missing}");
-            reason = if name == "controller" && missing.starts_with("slip_limit") {
-                "is required: the traction-control limits are known only for a preset robot on a preset soil".into()
-            } else {
-                "is required".into()
-            };
-        }
-        // serde_path_to_error already ends the path with the unknown key.
-        if let Some(rest) = reason.strip_prefix("unknown field `")
-            && let Some((_, expected)) = rest.split_once('`') {
-                reason = format!("unknown field{}", expected.replacen(", expected", "; expected", 1));
-            }
-        FieldError::new(field, reason)
-    })
+/// A part without presets: tilth's defaults, patched by each layer.
+fn defaulted<P: Patch>(layers: [Option<&P>; 2], mut part: P::Target) -> P::Target {
+    for p in layers.into_iter().flatten() {
+        p.apply_to(&mut part);
+    }
+    part
+}
+
+/// Parses, resolves and validates a JSON scenario spec: the scenario it describes, ready to run.
+pub fn resolve(value: &serde_json::Value) -> Result<ValidScenario, ValidationErrors> {
+    let spec: ScenarioSpec = super::validate::parse(value)?;
+    spec.resolve()?.scenario.validate()
 }

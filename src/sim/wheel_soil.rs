@@ -74,7 +74,7 @@ pub struct TireConstants {
 }
 
 /// How the contact-stress integrals of MODEL §4.8 are evaluated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Quadrature {
     /// The reference rule: trapezoid over ⌈2·(ϑ_e[°] + 1)⌉ equally spaced points.

@@ -12,36 +12,60 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 
-use crate::sim::calibrate::{self, DepthChoice, Effort, GainChoice};
-use crate::sim::scenario::{FieldError, Scenario, ScenarioError};
-use crate::sim::{Flow, Outcome, Progress, SimError, spec};
+use crate::sim::calibrate::Effort;
+use crate::sim::presets::{RobotPreset, SoilPreset};
+use crate::sim::request::{self, GainChoice, SimulateRequest, ValidRequest};
+use crate::sim::scenario::{CyclePatch, ImplementPatch, RobotPatch, SoilPatch};
+use crate::sim::spec::{PartSpec, ScenarioSpec};
+use crate::sim::validate::{Bound, Checker, Code, ValidationErrors};
+use crate::sim::{Flow, Outcome, Progress, SimError};
 
-/// A study as a user writes it: a grid, or an explicit list of cases.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+/// Most cases one study may have.
+pub const MAX_CASES: usize = 1000;
+
+/// A study as a user writes it: exactly one of `grid`, `cases` or `paper`, e.g.
+/// `{"grid": {"robots": ["rwd2"], …}}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum StudySpec {
+    /// Robots × soils × depths × speeds.
     Grid(Grid),
+    /// An explicit list of simulation requests.
     Cases(CaseList),
+    /// The paper's 120 cases: 5 robots × 2 soils × 5/10/15 cm actual depth × 4/6/8/10 km/h,
+    /// each calibrated to its depth with its lowest succeeding gain; compared with the
+    /// published figures.
+    Paper(PaperStudy),
 }
 
-/// Robots × soils × target depths × speeds, with overrides applied to every case.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// The paper's study; `overrides` vary it (options, maps, gains) for a comparison.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PaperStudy {
+    /// A scenario spec merged into every case, as in a grid.
+    #[serde(default)]
+    pub overrides: ScenarioSpec,
+}
+
+/// Robots × soils × depths × speeds, with overrides applied to every case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Grid {
-    pub robots: Vec<String>,
-    pub soils: Vec<String>,
-    /// Actual average tine depths to calibrate for; `set_depths_m` uses set depths instead.
-    #[serde(default)]
+    pub robots: Vec<RobotPreset>,
+    pub soils: Vec<SoilPreset>,
+    /// Actual average tine depths to calibrate for; give this or `set_depths_m`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub target_depths_m: Vec<f64>,
-    #[serde(default)]
+    /// Set depths, used as they are.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub set_depths_m: Vec<f64>,
     pub speeds_kmh: Vec<f64>,
-    /// A scenario spec merged into every case (e.g. `{"controller": {"awd_rear_bias": 1.4}}`).
+    /// A scenario spec merged into every case (e.g. `{"controller": {"awd_rear_bias": 1.4}}`);
+    /// its `robot` and `soil` may patch the grid's presets but not name others.
     #[serde(default)]
-    pub overrides: Option<Value>,
-    /// `"auto"` (default) or a fixed gain.
+    pub overrides: ScenarioSpec,
+    /// `"auto"` (default) or a fixed gain for every case.
     #[serde(default = "auto")]
     pub p_gain: GainChoice,
 }
@@ -50,32 +74,21 @@ fn auto() -> GainChoice {
     GainChoice::AUTO
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// An explicit list of cases.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CaseList {
-    pub cases: Vec<CaseInput>,
+    pub cases: Vec<SimulateRequest>,
 }
 
-/// One explicit case: a scenario spec and, optionally, the actual depth to calibrate for.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CaseInput {
-    pub scenario: Value,
-    #[serde(default)]
-    pub target_depth_m: Option<f64>,
-    #[serde(default = "auto")]
-    pub p_gain: GainChoice,
-}
-
-/// A resolved, validated case ready to run.
+/// A validated case ready to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Case {
-    /// The robot's and soil's preset names ("custom" for a robot or soil given in full).
+    /// The robot's and soil's preset names (`custom` for a robot or soil given in full).
     pub robot: String,
     pub soil: String,
     pub target_depth_m: Option<f64>,
-    pub scenario: Scenario,
-    pub p_gain: GainChoice,
+    pub request: ValidRequest,
 }
 
 /// The result of one case, flat: labels, calibration and every outcome field.
@@ -96,131 +109,235 @@ pub struct CaseResult {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StudyError {
     #[error(transparent)]
-    Invalid(#[from] ScenarioError),
+    Invalid(#[from] ValidationErrors),
     #[error("the study was cancelled")]
     Cancelled,
 }
 
-fn part_name(spec: &Value, part: &str) -> String {
-    match spec.get(part) {
-        Some(Value::String(s)) => s.clone(),
-        Some(Value::Object(o)) => o
-            .get("preset")
-            .and_then(Value::as_str)
-            .unwrap_or("custom")
-            .to_owned(),
-        _ => "custom".to_owned(),
+impl StudySpec {
+    /// Parses a JSON value, naming the offending field on failure.
+    pub fn from_json(value: &serde_json::Value) -> Result<Self, ValidationErrors> {
+        Ok(crate::sim::validate::parse(value)?)
+    }
+
+    /// The simulation requests of the study, unvalidated, with the pointer of the field each
+    /// comes from.
+    pub fn requests(&self) -> Result<Vec<(String, SimulateRequest)>, ValidationErrors> {
+        match self {
+            StudySpec::Grid(g) => g.requests("/grid"),
+            StudySpec::Paper(p) => paper::grid(&p.overrides).requests("/paper"),
+            StudySpec::Cases(list) => Ok(list
+                .cases
+                .iter()
+                .enumerate()
+                .map(|(i, c)| (format!("/cases/{i}"), c.clone()))
+                .collect()),
+        }
     }
 }
 
-fn prefixed(e: ScenarioError, prefix: &str) -> ScenarioError {
-    ScenarioError {
-        errors: e
-            .errors
-            .into_iter()
-            .map(|f| FieldError::new(format!("{prefix}.{}", f.field), f.reason))
-            .collect(),
-    }
-}
+/// A grid's speed or depth: the ranges of the scenario's own fields.
+const GRID_SPEED: Bound = Bound::closed(0.1, 25.0);
+const GRID_DEPTH: Bound = Bound::up_to(2.0);
 
-/// Expands and validates a study spec into its cases; every error names the case.
-pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
-    let mut cases = Vec::new();
-    let mut errors = Vec::new();
-    match study {
-        StudySpec::Grid(g) => {
-            let depths: Vec<(Option<f64>, Option<f64>)> = match (
-                g.target_depths_m.is_empty(),
-                g.set_depths_m.is_empty(),
-            ) {
-                (false, true) => g.target_depths_m.iter().map(|&d| (Some(d), None)).collect(),
-                (true, false) => g.set_depths_m.iter().map(|&d| (None, Some(d))).collect(),
-                _ => return Err(FieldError::new(
-                    "target_depths_m",
+impl Grid {
+    fn requests(&self, at: &str) -> Result<Vec<(String, SimulateRequest)>, ValidationErrors> {
+        let mut c = Checker::default();
+        for (field, n) in [
+            ("robots", self.robots.len()),
+            ("soils", self.soils.len()),
+            ("speeds_kmh", self.speeds_kmh.len()),
+        ] {
+            if n == 0 {
+                c.fail(
+                    format!("{at}/{field}"),
+                    Code::Required,
+                    "must list at least one value",
+                );
+            }
+        }
+        let depths: Vec<(Option<f64>, Option<f64>)> = match (
+            self.target_depths_m.is_empty(),
+            self.set_depths_m.is_empty(),
+        ) {
+            (false, true) => self
+                .target_depths_m
+                .iter()
+                .map(|&d| (Some(d), None))
+                .collect(),
+            (true, false) => self.set_depths_m.iter().map(|&d| (None, Some(d))).collect(),
+            _ => {
+                c.fail(
+                    format!("{at}/target_depths_m"),
+                    Code::Inconsistent,
                     "give exactly one of target_depths_m and set_depths_m, with at least one depth",
-                )
-                .into()),
-            };
-            for (field, n) in [
-                ("robots", g.robots.len()),
-                ("soils", g.soils.len()),
-                ("speeds_kmh", g.speeds_kmh.len()),
-            ] {
-                if n == 0 {
-                    errors.push(FieldError::new(field, "must list at least one value"));
-                }
+                );
+                Vec::new()
             }
-            for (i, (target, _)) in depths.iter().enumerate() {
-                if let Some(t) = target
-                    && !(t.is_finite() && (0.0..=0.4).contains(t))
-                {
-                    errors.push(FieldError::new(
-                        format!("target_depths_m[{i}]"),
-                        format!("must be between 0 and 0.4 m, got {t}"),
-                    ));
-                }
+        };
+        for (i, &v) in self.speeds_kmh.iter().enumerate() {
+            c.range(format!("{at}/speeds_kmh/{i}"), v, GRID_SPEED);
+        }
+        for (name, list) in [
+            ("target_depths_m", &self.target_depths_m),
+            ("set_depths_m", &self.set_depths_m),
+        ] {
+            for (i, &v) in list.iter().enumerate() {
+                c.range(format!("{at}/{name}/{i}"), v, GRID_DEPTH);
             }
-            if !errors.is_empty() {
-                return Err(ScenarioError { errors });
-            }
-            for robot in &g.robots {
-                for soil in &g.soils {
-                    for (target, set) in &depths {
-                        for speed in &g.speeds_kmh {
-                            let mut v = g
-                                .overrides
-                                .clone()
-                                .unwrap_or_else(|| Value::Object(Default::default()));
-                            if !v.is_object() {
-                                return Err(FieldError::new(
-                                    "overrides",
-                                    "must be a scenario object",
-                                )
-                                .into());
-                            }
-                            let mut own = serde_json::json!({"robot": robot, "soil": soil, "cycle": {"speed_kmh": speed}, "numerics": {"series_interval_s": null}});
-                            if let Some(set) = set {
-                                own["implement"] = serde_json::json!({"set_depth_m": set});
-                            }
-                            // A fixed gain is validated with the rest of the case.
-                            if let GainChoice::Fixed(g) = g.p_gain {
-                                own["controller"] = serde_json::json!({"p_gain": g});
-                            }
-                            spec::merge(&mut v, &own);
-                            let label = format!(
-                                "case {robot}/{soil}/{}/{speed} km/h",
-                                target.or(*set).unwrap_or(f64::NAN)
-                            );
-                            match spec::resolve(&v) {
-                                Ok(scenario) => cases.push(Case {
-                                    robot: robot.clone(),
-                                    soil: soil.clone(),
-                                    target_depth_m: *target,
-                                    scenario,
-                                    p_gain: g.p_gain,
-                                }),
-                                Err(e) => errors.extend(prefixed(e, &label).errors),
-                            }
-                        }
+        }
+        if matches!(self.overrides.robot, Some(PartSpec::Preset(_)))
+            || matches!(&self.overrides.robot, Some(PartSpec::Patch(p)) if p.preset.is_some())
+        {
+            c.fail(
+                format!("{at}/overrides/robot"),
+                Code::Inconsistent,
+                "must not name a preset: the grid's robots do",
+            );
+        }
+        if matches!(self.overrides.soil, Some(PartSpec::Preset(_)))
+            || matches!(&self.overrides.soil, Some(PartSpec::Patch(p)) if p.preset.is_some())
+        {
+            c.fail(
+                format!("{at}/overrides/soil"),
+                Code::Inconsistent,
+                "must not name a preset: the grid's soils do",
+            );
+        }
+        let total = self.robots.len() * self.soils.len() * depths.len() * self.speeds_kmh.len();
+        if total > MAX_CASES {
+            c.fail(
+                at,
+                Code::TooLarge,
+                format!("has {total} cases; at most {MAX_CASES} are allowed"),
+            );
+        }
+        c.finish()?;
+        let mut out = Vec::with_capacity(total);
+        for &robot in &self.robots {
+            for &soil in &self.soils {
+                for &(target, set) in &depths {
+                    for &speed in &self.speeds_kmh {
+                        out.push((
+                            format!("{at}/overrides"),
+                            self.case(robot, soil, target, set, speed),
+                        ));
                     }
                 }
             }
         }
-        StudySpec::Cases(list) => {
-            for (i, c) in list.cases.iter().enumerate() {
-                let mut v = c.scenario.clone();
-                if let (GainChoice::Fixed(g), true) = (c.p_gain, v.is_object()) {
-                    spec::merge(&mut v, &serde_json::json!({"controller": {"p_gain": g}}));
-                }
-                match spec::resolve(&v) {
-                    Ok(scenario) => cases.push(Case {
-                        robot: part_name(&c.scenario, "robot"),
-                        soil: part_name(&c.scenario, "soil"),
-                        target_depth_m: c.target_depth_m,
-                        scenario,
-                        p_gain: c.p_gain,
-                    }),
-                    Err(e) => errors.extend(prefixed(e, &format!("cases[{i}].scenario")).errors),
+        Ok(out)
+    }
+
+    /// One case of the grid: the overrides with the grid's robot, soil, depth and speed.
+    fn case(
+        &self,
+        robot: RobotPreset,
+        soil: SoilPreset,
+        target: Option<f64>,
+        set: Option<f64>,
+        speed: f64,
+    ) -> SimulateRequest {
+        let mut spec = self.overrides.clone();
+        let patch_of = |part: &Option<PartSpec<RobotPreset, RobotPatch>>| match part {
+            Some(PartSpec::Patch(p)) => p.clone(),
+            _ => RobotPatch::default(),
+        };
+        spec.robot = Some(PartSpec::Patch(RobotPatch {
+            preset: Some(robot),
+            ..patch_of(&spec.robot)
+        }));
+        let soil_patch = match &spec.soil {
+            Some(PartSpec::Patch(p)) => p.clone(),
+            _ => SoilPatch::default(),
+        };
+        spec.soil = Some(PartSpec::Patch(SoilPatch {
+            preset: Some(soil),
+            ..soil_patch
+        }));
+        let mut cycle = match &spec.cycle {
+            Some(PartSpec::Patch(p)) => p.clone(),
+            Some(PartSpec::Preset(n)) => CyclePatch {
+                preset: Some(*n),
+                ..Default::default()
+            },
+            None => CyclePatch::default(),
+        };
+        cycle.speed_kmh = Some(speed);
+        spec.cycle = Some(PartSpec::Patch(cycle));
+        if let Some(set) = set {
+            let mut implement = match &spec.implement {
+                Some(PartSpec::Patch(p)) => p.clone(),
+                Some(PartSpec::Preset(n)) => ImplementPatch {
+                    preset: Some(*n),
+                    ..Default::default()
+                },
+                None => ImplementPatch::default(),
+            };
+            implement.set_depth_m = Some(set);
+            spec.implement = Some(PartSpec::Patch(implement));
+        }
+        SimulateRequest {
+            scenario: spec,
+            target_depth_m: target,
+            p_gain: Some(self.p_gain),
+            output: request::OutputOptions {
+                series_interval_s: None,
+                channels: None,
+            },
+        }
+    }
+}
+
+/// Expands and validates a study into its cases; every error names the field it comes from
+/// (`/cases/3/scenario/robot/mass_kg`, `/grid/speeds_kmh/2`, `/grid/overrides/…`).
+pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ValidationErrors> {
+    let requests = study.requests()?;
+    if requests.len() > MAX_CASES {
+        return Err(crate::sim::validate::FieldError::new(
+            "/cases",
+            Code::TooLarge,
+            format!(
+                "has {} cases; at most {MAX_CASES} are allowed",
+                requests.len()
+            ),
+        )
+        .into());
+    }
+    let mut cases = Vec::with_capacity(requests.len());
+    let mut errors: Vec<crate::sim::validate::FieldError> = Vec::new();
+    for (at, r) in requests {
+        match r.validate() {
+            Ok(v) => cases.push(Case {
+                robot: v
+                    .robot_preset()
+                    .map_or("custom".to_owned(), |p| p.name().to_owned()),
+                soil: v
+                    .soil_preset()
+                    .map_or("custom".to_owned(), |p| p.name().to_owned()),
+                target_depth_m: r.target_depth_m,
+                request: v,
+            }),
+            Err(e) => {
+                for f in e.errors {
+                    // A grid's overrides fail the same way in every case: report them once,
+                    // under the override's own field.
+                    let f = if at.ends_with("/overrides") {
+                        let pointer = f
+                            .pointer
+                            .strip_prefix("/scenario")
+                            .unwrap_or(&f.pointer)
+                            .to_owned();
+                        crate::sim::validate::FieldError {
+                            pointer: format!("{at}{pointer}"),
+                            ..f
+                        }
+                    } else {
+                        f.under(&at)
+                    };
+                    if !errors.contains(&f) {
+                        errors.push(f);
+                    }
                 }
             }
         }
@@ -228,7 +345,7 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
     if errors.is_empty() {
         Ok(cases)
     } else {
-        Err(ScenarioError { errors })
+        Err(ValidationErrors { errors })
     }
 }
 
@@ -249,25 +366,18 @@ pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError
             Flow::Continue
         }
     };
-    let depth = case
-        .target_depth_m
-        .map_or(DepthChoice::Set, DepthChoice::Target);
-    let mut scenario = case.scenario.clone();
-    if let GainChoice::Fixed(g) = case.p_gain {
-        scenario.controller.p_gain = g;
-    }
-    let c = calibrate::calibrate(&scenario, depth, case.p_gain, &mut observer)?;
+    let r = request::execute(&case.request, &mut observer)?;
     Ok(CaseResult {
         robot: case.robot.clone(),
         soil: case.soil.clone(),
         target_depth_m: case.target_depth_m,
-        speed_kmh: c.scenario.cycle.speed_kmh,
-        set_depth_m: c.scenario.implement.set_depth_m,
-        calibration: c.effort,
+        speed_kmh: case.request.scenario().cycle.speed_kmh,
+        set_depth_m: r.calibration.set_depth_m,
+        calibration: r.calibration.effort,
         wall_time_s: started.elapsed().as_secs_f64(),
         outcome: Outcome {
             series: None,
-            ..c.outcome
+            ..r.outcome
         },
     })
 }
@@ -290,10 +400,11 @@ pub fn run(
     let mut order: Vec<usize> = (0..cases.len()).collect();
     order.sort_by(|&a, &b| {
         cases[a]
-            .scenario
+            .request
+            .scenario()
             .cycle
             .speed_kmh
-            .total_cmp(&cases[b].scenario.cycle.speed_kmh)
+            .total_cmp(&cases[b].request.scenario().cycle.speed_kmh)
     });
     let done = AtomicUsize::new(0);
     let total = cases.len();

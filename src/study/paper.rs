@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::report::{self, depth_of, factor_trend, find, wh_per_km};
 use super::{CaseResult, Grid, StudySpec};
-use crate::sim::calibrate::GainChoice;
+use crate::sim::request::GainChoice;
 
 const PAPER_RESULTS: &str = include_str!("../../tests/data/paper_results.toml");
 
@@ -151,18 +151,29 @@ pub fn published() -> PaperResults {
     toml::from_str(PAPER_RESULTS).expect("tests/data/paper_results.toml is valid")
 }
 
-/// The paper's 120-case study as a grid.
+/// The paper's 120-case study.
 pub fn study() -> StudySpec {
+    StudySpec::Paper(super::PaperStudy::default())
+}
+
+/// The paper's study as a grid, with `overrides` merged into every case.
+pub fn grid(overrides: &crate::sim::spec::ScenarioSpec) -> Grid {
     let g = published().grid;
-    StudySpec::Grid(Grid {
-        robots: g.robots,
-        soils: g.soils,
+    fn parse<T: std::str::FromStr>(names: &[String]) -> Vec<T> {
+        names
+            .iter()
+            .map(|n| n.parse().ok().expect("the paper's presets exist"))
+            .collect()
+    }
+    Grid {
+        robots: parse(&g.robots),
+        soils: parse(&g.soils),
         target_depths_m: g.target_depths_m,
         set_depths_m: Vec::new(),
         speeds_kmh: g.speeds_kmh,
-        overrides: None,
+        overrides: overrides.clone(),
         p_gain: GainChoice::AUTO,
-    })
+    }
 }
 
 /// Whether the paper reports this cell as a success.
@@ -418,9 +429,9 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
         if let Some((lowest, _)) = spread.iter().min_by(|a, b| a.1.total_cmp(&b.1)) {
             rows.push(claim_row(
                 format!("lowest Wh/km spread (box plot), {}", soil_word(soil)),
-                "AWD",
+                "awd",
                 lowest.clone(),
-                lowest == "AWD",
+                lowest == "awd",
             ));
         }
     }
@@ -430,7 +441,7 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
             .find(|b| b.robot == robot && b.soil == soil)
             .map(|b| b.max - b.min)
     };
-    if let (Some(a), Some(b)) = (spread("RWD2", "sandy-loam"), spread("RWD1", "sandy-loam")) {
+    if let (Some(a), Some(b)) = (spread("rwd2", "sandy_loam"), spread("rwd1", "sandy_loam")) {
         rows.push(claim_row(
             "RWD2 varies less than RWD1 on sandy loam".into(),
             "yes",
@@ -485,11 +496,11 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
     // Light workloads: RWD up to 3.5 % below AWD.
     let mut best: Option<f64> = None;
     for c in results.iter().filter(|c| {
-        c.robot.starts_with("RWD") && (depth_of(c) - p.light_workload.depth_m).abs() < 1e-6
+        c.robot.starts_with("rwd") && (depth_of(c) - p.light_workload.depth_m).abs() < 1e-6
     }) {
         if let (Some(r), Some(a)) = (
             c.outcome.wh_per_km.filter(|_| c.outcome.success),
-            wh_per_km(results, "AWD", &c.soil, depth_of(c), c.speed_kmh),
+            wh_per_km(results, "awd", &c.soil, depth_of(c), c.speed_kmh),
         ) {
             let advantage = -pct(a, r);
             best = Some(best.map_or(advantage, |b: f64| b.max(advantage)));
@@ -584,17 +595,17 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
     rows.push(trend_row(
         format!("RWD1 vs AWD robot-tire losses, {label}"),
         l.rwd1_vs_awd_robot_tire_losses_percent,
-        change(tires("AWD"), tires("RWD1")),
+        change(tires("awd"), tires("rwd1")),
         tt,
     ));
     rows.push(trend_row(
         format!("FWD1 vs FWD2 robot-tire losses, {label}"),
         l.fwd1_vs_fwd2_robot_tire_losses_percent,
-        change(tires("FWD2"), tires("FWD1")),
+        change(tires("fwd2"), tires("fwd1")),
         tt,
     ));
     let duration = |robot: &str| case(robot).and_then(|c| c.outcome.cycle_duration_s);
-    let dd = match (duration("RWD1"), duration("FWD1")) {
+    let dd = match (duration("rwd1"), duration("fwd1")) {
         (Some(a), Some(b)) => Some(b - a),
         _ => None,
     };
@@ -615,7 +626,7 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
     rows.push(trend_row(
         format!("FWD1 vs RWD1 auxiliary energy, {label}"),
         l.fwd1_vs_rwd1_auxiliary_percent,
-        change(aux("RWD1"), aux("FWD1")),
+        change(aux("rwd1"), aux("fwd1")),
         tt,
     ));
     let driven_force = |robot: &str, front: bool| {
@@ -630,7 +641,7 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
     rows.push(trend_row(
         format!("FWD1 front vs RWD1 rear axle force at constant speed, {label}"),
         l.fwd1_vs_rwd1_driven_axle_force_percent,
-        change(driven_force("RWD1", false), driven_force("FWD1", true)),
+        change(driven_force("rwd1", false), driven_force("fwd1", true)),
         2.0 * tt,
     ));
     let power = |robot: &str, front: bool| {
@@ -645,7 +656,7 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
     rows.push(trend_row(
         format!("FWD1 vs RWD1 motor power at constant speed, {label}"),
         l.fwd1_vs_rwd1_motor_power_percent,
-        change(power("RWD1", false), power("FWD1", true)),
+        change(power("rwd1", false), power("fwd1", true)),
         tt,
     ));
     for (robot, share) in &l.robot_tire_share_percent {
