@@ -10,11 +10,13 @@ fn main() {
     let cases = study::expand(&paper::study()).expect("the paper study is valid");
     let threads = rayon::current_num_threads();
     let started = Instant::now();
-    let results = study::run(&cases, None, &|_| {}, &AtomicBool::new(false)).expect("runs");
+    let results = study::run(&cases, &|_, _| {}, &AtomicBool::new(false))
+        .expect("runs")
+        .results;
     let wall = started.elapsed().as_secs_f64();
-    let simulated: f64 = results.iter().map(|r| r.calibration.simulated_s).sum();
+    let simulated: f64 = results.iter().map(|r| r.effort.simulated_s).sum();
     let plain: f64 = results.iter().map(|r| r.outcome.simulated_time_s).sum();
-    let runs: u32 = results.iter().map(|r| r.calibration.runs).sum();
+    let runs: u32 = results.iter().map(|r| r.effort.runs).sum();
     let cpu: f64 = results.iter().map(|r| r.wall_time_s).sum();
     println!(
         "paper study: {} cases on {threads} thread(s)",

@@ -358,10 +358,11 @@ fn report(outcome: &Outcome, wall_time_s: f64) -> Value {
     v
 }
 
+/// The series as CSV: a header of `name [unit]` per column, then one row per sample.
 fn write_series_csv(path: &Path, s: &sim::outcome::Series) -> std::io::Result<()> {
     use std::io::Write;
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(w, "{}", sim::outcome::Series::COLUMNS.join(","))?;
+    writeln!(w, "{}", s.csv_header().join(","))?;
     for i in 0..s.len() {
         let row: Vec<String> = s.row(i).iter().map(|v| format!("{v}")).collect();
         writeln!(w, "{}", row.join(","))?;
@@ -373,9 +374,23 @@ fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or_else(|| "—".to_owned(), |v| format!("{v:.digits$}"))
 }
 
+/// The summary: the verdict first; the energy metrics only for a successful run.
 fn print_summary(s: &sim::Scenario, o: &Outcome, wall: f64) {
+    match &o.failure {
+        None => println!(
+            "SUCCESS       98 % of the target speed {} s into the main cycle",
+            opt(o.time_to_target_s, 2)
+        ),
+        Some(f) => println!(
+            "FAILED        {} — {}",
+            serde_json::to_string(&f.reason)
+                .unwrap_or_default()
+                .trim_matches('"'),
+            f.detail
+        ),
+    }
     println!(
-        "{} on soil c={} Pa φ={}°, set depth {:.3} m, {} km/h, P gain {}",
+        "scenario      {} on soil c={} Pa φ={}°, set depth {:.3} m, {} km/h, P gain {}",
         s.robot.drive,
         s.soil.cohesion_pa,
         s.soil.friction_angle_deg,
@@ -383,66 +398,50 @@ fn print_summary(s: &sim::Scenario, o: &Outcome, wall: f64) {
         s.cycle.speed_kmh,
         o.p_gain
     );
-    match o.failure_reason {
-        None => println!(
-            "result        success (98 % of the target after {} s)",
-            opt(o.time_to_target_s, 2)
-        ),
-        Some(r) => println!(
-            "result        FAILED: {} — {}",
-            serde_json::to_string(&r)
-                .unwrap_or_default()
-                .trim_matches('"'),
-            o.failure_detail.as_deref().unwrap_or("")
-        ),
-    }
-    println!(
-        "energy        {} Wh/km, {} kWh/ha, {} ha per charge",
-        opt(o.wh_per_km, 1),
-        opt(o.kwh_per_ha, 3),
-        opt(o.ha_per_charge, 2)
-    );
-    println!(
-        "main cycle    {} s, {} m, {} Wh, regenerated {:.4} Wh",
-        opt(o.cycle_duration_s, 2),
-        opt(o.main_cycle_distance_m, 2),
-        opt(o.main_cycle_energy_wh, 2),
-        o.regenerated_wh
-    );
-    if let Some(l) = &o.losses_wh_per_km {
+    if let Some(c) = &o.main_cycle {
         println!(
-            "losses Wh/km  robot tires {:.1}, harrow tires {:.1}, tines {:.1}, motor {:.1}, drivetrain {:.1}, brakes {:.2}, battery {:.2}, auxiliary {:.1}",
-            l.robot_tires,
-            l.harrow_tires,
-            l.tines,
-            l.motor,
-            l.drivetrain,
-            l.brakes,
-            l.battery,
-            l.auxiliary
+            "energy        {:.1} Wh/km, {:.3} kWh/ha, {:.2} ha per charge",
+            c.energy_consumption_wh_per_km, c.energy_consumption_kwh_per_ha, c.area_per_charge_ha
         );
+        println!(
+            "main cycle    {:.2} s, {:.2} m, {:.2} Wh, regenerated {:.4} Wh",
+            c.duration_s, c.distance_m, c.battery_energy_wh, c.regenerated_energy_wh
+        );
+        let losses: Vec<String> = c
+            .losses_per_km
+            .items()
+            .iter()
+            .map(|(name, v)| format!("{} {v:.2}", name.replace('_', " ")))
+            .collect();
+        println!("losses Wh/km  {}", losses.join(", "));
         println!(
             "balance       residual {:.2e} of the battery energy",
-            o.energy_balance_residual.unwrap_or(f64::NAN)
+            c.energy_balance_residual
         );
+    } else if let Some(v) = o.peak_speed_kmh {
+        println!("main cycle    at most {v:.2} km/h");
     }
     if let Some(c) = &o.constant_speed {
+        let rows: Vec<String> = c
+            .tine_rows
+            .iter()
+            .map(|r| format!("{:.1}", 100.0 * r.depth_m))
+            .collect();
         println!(
-            "cruise        {:.2} km/h, slip front {:.3} rear {:.3}, draft {:.0} N, tine depth {:.1} cm (front {:.1}, back {:.1})",
+            "cruise        {:.2} km/h, slip front {:.3} rear {:.3}, hook draft {:.0} N, tine depth {:.1} cm (rows {})",
             c.speed_kmh,
-            c.slip_front,
-            c.slip_rear,
-            c.draft_force_n,
+            c.front_axle_slip,
+            c.rear_axle_slip,
+            c.hook_draft_force_n,
             100.0 * c.tine_depth_m,
-            100.0 * c.tine_depth_front_m,
-            100.0 * c.tine_depth_back_m
+            rows.join(", ")
         );
         println!(
-            "motors        front {:.2} kW / {:.1} N·m, rear {:.2} kW / {:.1} N·m",
-            c.motor_power_front_kw,
-            c.motor_torque_front_nm,
-            c.motor_power_rear_kw,
-            c.motor_torque_rear_nm
+            "motors        front {:.0} W / {:.1} N·m, rear {:.0} W / {:.1} N·m",
+            c.front_motor_power_w,
+            c.front_motor_torque_nm,
+            c.rear_motor_power_w,
+            c.rear_motor_torque_nm
         );
     }
     println!(
@@ -637,7 +636,10 @@ fn list_presets(a: PresetsArgs) -> Result<ExitCode, Failure> {
 }
 
 fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
-    use crate::study::{self, paper, report};
+    use std::io::IsTerminal;
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+    use crate::study::{self, paper, report::StudyReport};
     let spec = match (&a.grid, a.paper) {
         (Some(path), false) => serde_json::from_value::<study::StudySpec>(read_json(path)?)
             .map_err(|e| {
@@ -656,97 +658,81 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
         return Err(Failure("--threads: must be at least 1".into(), 2));
     }
     let cases = study::expand(&spec).map_err(|e| Failure(e.to_string(), 2))?;
-    let cancel = std::sync::atomic::AtomicBool::new(false);
-    let started = Instant::now();
-    let progress = |p: study::StudyProgress| {
-        eprint!(
-            "\r{}/{} cases ({:.0} s)",
-            p.done,
-            p.total,
-            started.elapsed().as_secs_f64()
-        )
+    // A report that cannot be written fails now, not after the study.
+    let mut out_file = match &a.out {
+        Some(path) => Some(
+            std::fs::File::create(path)
+                .map_err(|e| Failure(format!("{}: {e}", path.display()), 2))?,
+        ),
+        None => None,
     };
-    let results =
-        study::run(&cases, a.threads, &progress, &cancel).map_err(|e| Failure(e.to_string(), 1))?;
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = a.threads {
+        builder = builder.num_threads(n);
+    }
+    let pool = builder
+        .build()
+        .map_err(|e| Failure(format!("--threads: {e}"), 1))?;
+
+    let total = cases.len();
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new(total as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} cases, {elapsed} elapsed, about {eta} left",
+            )
+            .expect("a valid template"),
+        );
+        bar
+    });
+    let done = AtomicUsize::new(0);
+    let started = Instant::now();
+    let on_result = |_: usize, c: &study::CaseResult| {
+        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+        match &bar {
+            Some(bar) => bar.inc(1),
+            None => eprintln!(
+                "{n}/{total} cases ({:.0} s): {} {} {} km/h {}",
+                started.elapsed().as_secs_f64(),
+                c.robot,
+                c.soil,
+                c.target_speed_kmh,
+                if c.outcome.success {
+                    "success"
+                } else {
+                    "failed"
+                }
+            ),
+        }
+    };
+    let cancel = AtomicBool::new(false);
+    let run = pool
+        .install(|| study::run(&cases, &on_result, &cancel))
+        .map_err(|e| Failure(e.to_string(), 1))?;
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
     let wall = started.elapsed().as_secs_f64();
-    eprintln!();
-    let simulated: f64 = results.iter().map(|c| c.calibration.simulated_s).sum();
-    let matrices = report::matrices(&results);
-    let statistics = report::statistics(&results);
-    let trends = report::trends(&results);
-    let soil_trends = report::soil_trends(&results);
-    let ranges = report::ranges(&results);
-    let published = (a.paper || a.compare).then(paper::published);
-    let comparison = published.as_ref().map(|p| paper::compare(p, &results));
-    let differences = published
-        .as_ref()
-        .map(|p| paper::matrix_differences(p, &results));
+    let results = run.results;
+    let report = StudyReport::assemble(&results, a.paper || a.compare);
 
     let mut md = String::from("# tilth study\n");
     md.push_str(&format!(
-        "\n{} cases in {wall:.1} s wall on {} thread(s); {simulated:.0} simulated s in all (calibration included), {:.0} simulated s per wall s.\n",
+        "\n{} cases in {wall:.1} s wall on {} thread(s), {:.0} simulated s per wall s.\n",
         results.len(),
-        a.threads.unwrap_or_else(rayon::current_num_threads),
-        simulated / wall
+        pool.current_num_threads(),
+        report.simulated_s / wall
     ));
-    md.push_str("\n## Success matrices\n");
-    md.push_str(&report::matrices_markdown(&matrices));
-    md.push_str("\n## Wh/km over the successful cases\n");
-    md.push_str(&report::statistics_markdown(&statistics));
-    md.push_str("\n## Trends\n");
-    md.push_str(&report::trends_markdown(&trends));
-    md.push_str(&report::soil_trends_markdown(&soil_trends));
-    md.push_str("\n## kWh/ha and hectares per charge\n");
-    md.push_str(&report::ranges_markdown(&ranges));
-    if let (Some(p), Some(rows)) = (&published, &comparison) {
-        md.push_str(&format!(
-            "\n## Comparison with the paper\n\nSource: {}.\n",
-            p.source
-        ));
-        md.push_str(&paper::comparison_markdown(rows));
-        if let Some(d) = &differences {
-            md.push_str("\nCells whose success differs from the paper's matrix:\n\n");
-            if d.is_empty() {
-                md.push_str("none\n");
-            }
-            for c in d {
-                md.push_str(&format!(
-                    "- {} on {}, {:.0} cm, {} km/h: paper {}, tilth {}{}\n",
-                    c.robot,
-                    c.soil,
-                    100.0 * c.depth_m,
-                    c.speed_kmh,
-                    if c.published_success {
-                        "success"
-                    } else {
-                        "failure"
-                    },
-                    if c.tilth_success {
-                        "success"
-                    } else {
-                        "failure"
-                    },
-                    c.known
-                        .as_ref()
-                        .map_or(String::new(), |k| format!(" — known difference: {k}"))
-                ));
-            }
-        }
-    }
-    if let Some(path) = &a.out {
-        std::fs::write(path, &md).map_err(|e| Failure(format!("{}: {e}", path.display()), 1))?;
+    md.push_str(&report.to_markdown());
+    if let (Some(file), Some(path)) = (out_file.as_mut(), &a.out) {
+        use std::io::Write;
+        file.write_all(md.as_bytes())
+            .map_err(|e| Failure(format!("{}: {e}", path.display()), 1))?;
     }
     if a.json {
         let out = json!({
             "cases": results,
-            "matrices": matrices,
-            "statistics": statistics,
-            "trends": trends,
-            "soil_trends": soil_trends,
-            "ranges": ranges,
-            "comparison": comparison,
-            "matrix_differences": differences,
-            "simulated_s": simulated,
+            "report": report,
             "wall_time_s": wall,
             "model_version": sim::MODEL_VERSION,
         });

@@ -34,22 +34,26 @@ fn run_json_has_the_documented_fields() {
     let v: Value = serde_json::from_str(&out).unwrap();
     for key in [
         "success",
-        "failure_reason",
-        "wh_per_km",
-        "kwh_per_ha",
-        "ha_per_charge",
-        "time_to_target_s",
-        "cycle_duration_s",
-        "regenerated_wh",
-        "losses_wh_per_km",
-        "energy_balance_residual",
-        "simulated_time_s",
-        "constant_speed",
+        "failure",
         "p_gain",
+        "main_cycle",
+        "time_to_target_s",
+        "peak_speed_kmh",
+        "constant_speed",
+        "simulated_time_s",
         "wall_time_s",
-        "model_version",
     ] {
         assert!(v.get(key).is_some(), "missing {key}");
+    }
+    for key in [
+        "energy_consumption_wh_per_km",
+        "energy_consumption_kwh_per_ha",
+        "area_per_charge_ha",
+        "duration_s",
+        "regenerated_energy_wh",
+        "energy_balance_residual",
+    ] {
+        assert!(v["main_cycle"][key].is_number(), "missing main_cycle.{key}");
     }
     for key in [
         "robot_tires",
@@ -62,23 +66,26 @@ fn run_json_has_the_documented_fields() {
         "auxiliary",
     ] {
         assert!(
-            v["losses_wh_per_km"][key].is_number(),
+            v["main_cycle"]["losses_per_km"][format!("{key}_wh_per_km")].is_number(),
+            "missing losses_per_km.{key}"
+        );
+        assert!(
+            v["main_cycle"]["losses"][format!("{key}_wh")].is_number(),
             "missing losses.{key}"
         );
     }
     for key in [
         "speed_kmh",
-        "slip_front",
-        "slip_rear",
-        "draft_force_n",
-        "tine_force_x_n",
-        "tine_force_z_n",
-        "tine_depth_front_m",
-        "tine_depth_back_m",
-        "rear_tire_bottom_z_m",
-        "harrow_tire_bottom_z_m",
-        "motor_power_front_kw",
-        "motor_power_rear_kw",
+        "front_axle_slip",
+        "rear_axle_slip",
+        "hook_draft_force_n",
+        "tine_draft_force_n",
+        "tine_vertical_force_n",
+        "tine_depth_m",
+        "rear_axle_wheel_bottom_height_m",
+        "harrow_axle_wheel_bottom_height_m",
+        "front_motor_power_w",
+        "rear_motor_power_w",
     ] {
         assert!(
             v["constant_speed"][key].is_number(),
@@ -86,10 +93,18 @@ fn run_json_has_the_documented_fields() {
         );
     }
     assert_eq!(v["success"], true);
+    assert_eq!(
+        v["constant_speed"]["tine_rows"].as_array().unwrap().len(),
+        2
+    );
     // kWh/ha = (Wh/km)/130 for the 1.3 m harrow (MODEL §11.2).
     let (whkm, kwhha) = (
-        v["wh_per_km"].as_f64().unwrap(),
-        v["kwh_per_ha"].as_f64().unwrap(),
+        v["main_cycle"]["energy_consumption_wh_per_km"]
+            .as_f64()
+            .unwrap(),
+        v["main_cycle"]["energy_consumption_kwh_per_ha"]
+            .as_f64()
+            .unwrap(),
     );
     assert!((whkm / 130.0 - kwhha).abs() < 1e-9);
 }
@@ -140,18 +155,20 @@ fn series_csv_has_a_header_and_rows_every_interval() {
     let text = std::fs::read_to_string(&path).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(header[0], "time_s");
+    assert_eq!(header[0], "time_s [s]");
     for col in [
-        "speed_kmh",
-        "reference_speed_kmh",
-        "slip_rear",
-        "sinkage_front_m",
-        "hook_force_x_n",
-        "motor_power_rear_w",
-        "battery_current_a",
-        "soc",
-        "throttle_rear",
-        "brake_front",
+        "speed_kmh [km/h]",
+        "reference_speed_kmh [km/h]",
+        "rear_axle_slip [1]",
+        "front_axle_sinkage_m [m]",
+        "hook_draft_force_n [N]",
+        "rear_motor_power_w [W]",
+        "battery_current_a [A]",
+        "state_of_charge [1]",
+        "rear_throttle [1]",
+        "front_brake [1]",
+        "tine_row_1_depth_m [m]",
+        "tine_row_2_draft_force_n [N]",
     ] {
         assert!(header.contains(&col), "missing column {col}");
     }
@@ -221,8 +238,12 @@ fn reference_tables_plug_in_and_give_similar_energy() {
     let own: Value = serde_json::from_str(&own).unwrap();
     let theirs: Value = serde_json::from_str(&theirs).unwrap();
     let (a, b) = (
-        own["wh_per_km"].as_f64().unwrap(),
-        theirs["wh_per_km"].as_f64().unwrap(),
+        own["main_cycle"]["energy_consumption_wh_per_km"]
+            .as_f64()
+            .unwrap(),
+        theirs["main_cycle"]["energy_consumption_wh_per_km"]
+            .as_f64()
+            .unwrap(),
     );
     assert!(theirs["success"].as_bool().unwrap());
     // Different maps, same robot: within 5 %; and not identical (the tables were used).
@@ -279,27 +300,30 @@ fn study_grid_reports_matrices_statistics_and_cases() {
     let cases = v["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);
     for key in [
+        "case_index",
         "robot",
         "soil",
         "target_depth_m",
-        "speed_kmh",
+        "target_speed_kmh",
         "set_depth_m",
-        "p_gain",
-        "success",
-        "failure_reason",
-        "wh_per_km",
-        "losses_wh_per_km",
+        "effort",
+        "outcome",
     ] {
         assert!(cases[0].get(key).is_some(), "case lacks {key}");
     }
     let rwd2 = cases.iter().find(|c| c["robot"] == "RWD2").unwrap();
     let fwd1 = cases.iter().find(|c| c["robot"] == "FWD1").unwrap();
     assert_eq!(
-        (rwd2["success"].as_bool(), fwd1["failure_reason"].as_str()),
+        (
+            rwd2["outcome"]["success"].as_bool(),
+            fwd1["outcome"]["failure"]["reason"].as_str()
+        ),
         (Some(true), Some("did_not_move"))
     );
-    assert_eq!(v["matrices"].as_array().unwrap().len(), 2);
-    assert_eq!(v["statistics"][0]["cases"], 1);
+    assert!(fwd1["outcome"]["main_cycle"].is_null());
+    assert!(rwd2["outcome"]["main_cycle"]["energy_consumption_wh_per_km"].is_number());
+    assert_eq!(v["report"]["matrices"].as_array().unwrap().len(), 2);
+    assert_eq!(v["report"]["statistics"][0]["cases"], 1);
     assert!(v["wall_time_s"].as_f64().unwrap() > 0.0);
     let md = std::fs::read_to_string(&out_md).unwrap();
     assert!(

@@ -6,6 +6,7 @@ use tilth::sim::control::CycleReference;
 use tilth::sim::engine::{self, ix};
 use tilth::sim::kinematics::Rotation;
 use tilth::sim::model::{G, Model};
+use tilth::sim::outcome::ChannelSet;
 use tilth::sim::terrain::Terrain;
 use tilth::sim::{FailureReason, Outcome, Scenario, Unobserved, presets, simulate, spec};
 
@@ -131,19 +132,40 @@ fn settled_loads_balance_the_weights_and_the_moments() {
 fn energy_balance_closes_for_every_robot_and_soil() {
     for robot in presets::ROBOTS {
         for soil in presets::SOILS {
-            let o = run(robot, soil, 0.074, 8.0);
-            let r = o.energy_balance_residual.expect("a main cycle ran");
+            // The FWD robots cannot pull the 7.4 cm set depth: a shallower one for them.
+            let depth = if robot.starts_with("FWD") {
+                0.02
+            } else {
+                0.074
+            };
+            let o = run(robot, soil, depth, 8.0);
+            let Some(c) = o.main_cycle else {
+                // FWD1 cannot move on clayey loam: no energy metrics.
+                assert_eq!((robot, soil), ("FWD1", "clayey-loam"), "{:?}", o.failure);
+                continue;
+            };
+            let r = c.energy_balance_residual;
             assert!(r.abs() < 1e-3, "{robot} on {soil}: residual {r}");
-            let l = o.losses_wh_per_km.unwrap();
-            for (name, v) in [
-                ("robot_tires", l.robot_tires),
-                ("tines", l.tines),
-                ("motor", l.motor),
-                ("drivetrain", l.drivetrain),
-                ("battery", l.battery),
-                ("auxiliary", l.auxiliary),
-            ] {
-                assert!(v > 0.0, "{robot} on {soil}: {name} = {v}");
+            let total = c.losses.total_wh() + c.mechanical_energy_change_wh;
+            assert!(
+                (total - c.battery_energy_wh).abs() <= 1e-3 * c.battery_energy_wh,
+                "{robot} on {soil}: losses + ΔE_mech {total} Wh vs battery {} Wh",
+                c.battery_energy_wh
+            );
+            // Per km is per main-cycle distance, and the consumption is the battery energy per km.
+            let l = c.losses_per_km;
+            assert!(
+                (l.total_wh_per_km() - 1000.0 * c.losses.total_wh() / c.distance_m).abs() < 1e-9
+            );
+            assert!(
+                (c.energy_consumption_wh_per_km - 1000.0 * c.battery_energy_wh / c.distance_m)
+                    .abs()
+                    < 1e-9
+            );
+            for (name, v) in l.items() {
+                if name != "harrow_tires" && name != "brakes" {
+                    assert!(v > 0.0, "{robot} on {soil}: {name} = {v}");
+                }
             }
         }
     }
@@ -167,10 +189,14 @@ fn fwd1_cannot_move_on_clayey_loam() {
         let o = run("FWD1", "clayey-loam", depth, 8.0);
         assert!(!o.success);
         assert_eq!(
-            o.failure_reason,
+            o.failure_reason(),
             Some(FailureReason::DidNotMove),
             "set depth {depth}: {:?}",
-            o.failure_detail
+            o.failure
+        );
+        assert!(
+            o.main_cycle.is_none(),
+            "a failed run reports no energy metrics"
         );
     }
 }
@@ -178,11 +204,19 @@ fn fwd1_cannot_move_on_clayey_loam() {
 #[test]
 fn awd_does_the_heaviest_job_on_clayey_loam() {
     let o = run("AWD", "clayey-loam", 0.114, 10.0);
-    assert!(o.success, "{:?}", o.failure_detail);
+    assert!(o.success, "{:?}", o.failure);
     // Actual depth ≈ 15 cm (the study's deepest case) and a plausible consumption.
     let c = o.constant_speed.unwrap();
     assert!((0.14..0.16).contains(&c.tine_depth_m), "{}", c.tine_depth_m);
-    assert!(c.draft_force_n > 0.0);
+    assert!(c.hook_draft_force_n > 0.0 && c.tine_draft_force_n > 0.0);
+    // Two rows; the mean depth is their mean, the totals their sums.
+    assert_eq!(c.tine_rows.len(), 2);
+    let rows = &c.tine_rows;
+    assert_eq!(c.tine_depth_m, (rows[0].depth_m + rows[1].depth_m) / 2.0);
+    assert_eq!(
+        c.tine_draft_force_n,
+        rows[0].draft_force_n + rows[1].draft_force_n
+    );
 }
 
 #[test]
@@ -195,10 +229,10 @@ fn lighter_rear_axle_slips_more_on_sandy_loam() {
         .constant_speed
         .unwrap();
     assert!(
-        rwd1.slip_rear > rwd2.slip_rear,
+        rwd1.rear_axle_slip > rwd2.rear_axle_slip,
         "RWD1 {} vs RWD2 {}",
-        rwd1.slip_rear,
-        rwd2.slip_rear
+        rwd1.rear_axle_slip,
+        rwd2.rear_axle_slip
     );
 }
 
@@ -219,7 +253,7 @@ fn cancellation_stops_a_run() {
         simulate(&s, &mut observer),
         Err(tilth::sim::SimError::Cancelled)
     );
-    assert_eq!(calls, 3, "reports once per simulated second");
+    assert_eq!(calls, 9, "reports every 0.25 simulated s");
 }
 
 /// A run resumed from a settled state gives the numbers of a fresh run, for any gain when the
@@ -229,7 +263,9 @@ fn resuming_a_settled_state_changes_nothing() {
     use tilth::sim::run::{Settled, run_model, run_settled};
     let s = scenario("RWD1", "clayey-loam", 0.074, 6.0);
     let mut m = Model::new(&s);
-    let settled = Settled::new(&m, &mut Unobserved).unwrap().expect("settles");
+    let settled = Settled::new(&m, &ChannelSet::all(), &mut Unobserved)
+        .unwrap()
+        .expect("settles");
     for gain in [3.0, 20.0] {
         m.p_gain = gain;
         assert!(

@@ -18,7 +18,9 @@ fn case(robot: &str, soil: &str, depth: f64, speed: f64) -> CaseInput {
 
 fn run(cases: Vec<CaseInput>) -> Vec<study::CaseResult> {
     let cases = study::expand(&StudySpec::Cases(CaseList { cases })).unwrap();
-    study::run(&cases, None, &|_| {}, &AtomicBool::new(false)).unwrap()
+    let run = study::run(&cases, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    assert!(!run.cancelled);
+    run.results
 }
 
 /// The failing FWD and RWD1 cells of Fig. 11 and their succeeding neighbours.
@@ -46,15 +48,16 @@ fn deciding_cells_of_the_success_matrix() {
             &c.robot,
             &c.soil,
             c.target_depth_m.unwrap(),
-            c.speed_kmh,
+            c.target_speed_kmh,
         );
         assert_eq!(
             c.outcome.success, want,
             "{} {} {:?} {} km/h: {:?}",
-            c.robot, c.soil, c.target_depth_m, c.speed_kmh, c.outcome.failure_detail
+            c.robot, c.soil, c.target_depth_m, c.target_speed_kmh, c.outcome.failure
         );
+        assert_eq!(c.outcome.main_cycle.is_some(), c.outcome.success);
         if c.outcome.success {
-            let depth = c.outcome.constant_speed.unwrap().tine_depth_m;
+            let depth = c.outcome.constant_speed.as_ref().unwrap().tine_depth_m;
             assert!(
                 (depth - c.target_depth_m.unwrap()).abs() <= DEPTH_TOLERANCE_M,
                 "{} {}: depth {depth}",
@@ -65,7 +68,10 @@ fn deciding_cells_of_the_success_matrix() {
     }
     // FWD1 on clayey loam "is unable to move at all".
     let fwd1 = report::find(&results, "FWD1", "clayey-loam", 0.05, 8.0).unwrap();
-    assert_eq!(fwd1.outcome.failure_reason, Some(FailureReason::DidNotMove));
+    assert_eq!(
+        fwd1.outcome.failure_reason(),
+        Some(FailureReason::DidNotMove)
+    );
     assert!(paper::matrix_differences(&published, &results).is_empty());
 }
 
@@ -86,7 +92,7 @@ fn calibration_hits_the_depth_and_finds_the_lowest_gain() {
         )
         .unwrap();
         assert!(c.outcome.success, "{robot} {soil}");
-        let actual = c.outcome.constant_speed.unwrap().tine_depth_m;
+        let actual = c.outcome.constant_speed.as_ref().unwrap().tine_depth_m;
         assert!(
             (actual - depth).abs() <= DEPTH_TOLERANCE_M,
             "{robot} on {soil}: {actual} for {depth}"
@@ -114,50 +120,14 @@ fn calibration_hits_the_depth_and_finds_the_lowest_gain() {
     }
 }
 
-/// Published statements tilth is known not to reproduce, with the reason (see the note of the
-/// study issue): any other miss is a defect.
-const KNOWN_MISSES: [(&str, &str); 9] = [
-    (
-        "speed 4 → 10 km/h, sandy",
-        "within 3 pp but of the wrong sign (−1.3 against +1.0 %): tilth's own motor map is more efficient at 10 than at 4 km/h than the study's (MODEL §12 D16); the public generic map gives −0.1 %",
-    ),
-    (
-        "speed 4 → 10 km/h, clayey",
-        "as on sandy loam (−0.6 against +0.9 %); the public generic map gives +0.4 %",
-    ),
-    (
-        "RWD1, sandy, 15 cm: 4 → 10 km/h",
-        "at 4 km/h the lowest succeeding gain leaves RWD1's rear axle on its high-slip branch (0.17 against 0.06 at 6 km/h)",
-    ),
-    (
-        "depth 5 → 15 cm, sandy",
-        "RWD1's 15 cm cases sit at the rear axle's traction limit, where the slip is bistable (≈ 0.06 or 0.14–0.17); which branch a case lands on moves this average by about 2 pp around the 3 pp tolerance",
-    ),
-    (
-        "lowest Wh/km spread (box plot), sandy",
-        "FWD2's 15 cm cases fail, so its box spans fewer cases; among robots with all 12 cells AWD varies least",
-    ),
-    (
-        "regenerative braking only on sandy at 5 cm",
-        "tilth's P controller brakes a little in the deceleration of most light cases",
-    ),
-    (
-        "largest regenerated energy",
-        "FWD1 (0.070 Wh) ahead of AWD (0.055 Wh), both on sandy loam at 5 cm and 10 km/h",
-    ),
-    (
-        "lowest Wh/km of RWD2",
-        "at 5 cm the 8 and 10 km/h cases differ by less than 0.5 %; tilth's motor map (MODEL §12 D16) favours 10 km/h",
-    ),
-    ("lowest Wh/km of AWD", "as for RWD2"),
-];
-
 #[test]
 #[ignore = "the whole 120-case study: about 90 s on two cores; .ci/run runs it"]
 fn full_paper_study() {
     let cases = study::expand(&paper::study()).unwrap();
     assert_eq!(cases.len(), 120);
-    let results = study::run(&cases, None, &|_| {}, &AtomicBool::new(false)).unwrap();
+    let results = study::run(&cases, &|_, _| {}, &AtomicBool::new(false))
+        .unwrap()
+        .results;
     let published = paper::published();
     let differences = paper::matrix_differences(&published, &results);
     let unexplained: Vec<_> = differences.iter().filter(|d| d.known.is_none()).collect();
@@ -166,23 +136,31 @@ fn full_paper_study() {
         "cells differing from Fig. 11: {unexplained:?}"
     );
     assert!(differences.len() <= 1);
-    for row in paper::compare(&published, &results) {
-        let known = KNOWN_MISSES.iter().any(|(s, _)| *s == row.statement);
+    // Every figure within the tolerance, or an accepted difference within its bound
+    // (src/study/paper_results.toml).
+    let rows = paper::compare(&published, &results);
+    let misses: Vec<_> = rows
+        .iter()
+        .filter(|r| r.verdict == paper::Verdict::Miss)
+        .collect();
+    assert!(misses.is_empty(), "published figures missed: {misses:#?}");
+    for a in &published.accepted_differences {
         assert!(
-            row.within_tolerance || known,
-            "published figure missed: {row:?}"
+            rows.iter().any(|r| r.statement == a.statement),
+            "an accepted difference names no comparison row: {}",
+            a.statement
         );
     }
     for r in &results {
         if r.outcome.success {
-            let d = r.outcome.constant_speed.unwrap().tine_depth_m;
+            let d = r.outcome.constant_speed.as_ref().unwrap().tine_depth_m;
             assert!(
                 (d - r.target_depth_m.unwrap()).abs() <= DEPTH_TOLERANCE_M,
                 "{} {} {:?} {}: depth {d}",
                 r.robot,
                 r.soil,
                 r.target_depth_m,
-                r.speed_kmh
+                r.target_speed_kmh
             );
         }
     }

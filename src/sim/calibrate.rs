@@ -8,8 +8,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::model::Model;
-use super::outcome::{FailureReason, Outcome};
-use super::run::{self, EarlyStop, Observer, Probe, Settled, SimError};
+use super::outcome::{ChannelSet, FailureReason, Outcome};
+use super::run::{self, EarlyStop, Flow, Observer, Probe, Progress, Settled, SimError, Stage};
 use super::scenario::Scenario;
 
 /// The gain ladder of the upward search (MODEL §11.3), the last one being the highest gain tried.
@@ -64,7 +64,9 @@ pub enum DepthChoice {
 /// Runs and simulated time a calibration spent.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Effort {
+    /// Runs (probes, settlings and full runs), the reported run included.
     pub runs: u32,
+    /// Simulated time of all of them [s].
     pub simulated_s: f64,
 }
 
@@ -78,10 +80,14 @@ impl Effort {
 /// Result of the depth calibration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DepthCalibration {
+    /// The actual average tine depth asked for [m].
     pub target_depth_m: f64,
+    /// The set depth (at nominal height) found for it [m].
     pub set_depth_m: f64,
-    /// Actual depth of the depth probe (mean of the two rows over the constant-speed stretch).
-    pub probed_depth_m: f64,
+    /// Actual depth of the depth probe, mean over the rows over the constant-speed stretch [m];
+    /// `null` when the probe had no constant-speed section (the robot never got going: the
+    /// first guess is kept).
+    pub probed_depth_m: Option<f64>,
     /// Whether the full run's actual depth is within [`DEPTH_TOLERANCE_M`] of the target.
     pub converged: bool,
 }
@@ -89,15 +95,16 @@ pub struct DepthCalibration {
 /// Result of the gain search.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GainSearch {
-    /// The lowest succeeding gain, or the highest gain tried when none succeeds.
+    /// The lowest succeeding gain, or the highest gain tried when none succeeds; dimensionless.
     pub p_gain: f64,
+    /// Whether some gain of the ladder succeeds.
     pub succeeded: bool,
     /// Why the run fails at every gain.
     pub failure_reason: Option<FailureReason>,
 }
 
 /// A calibrated run: the scenario as run, its outcome and what the calibration found.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Calibrated {
     pub scenario: Scenario,
     pub outcome: Outcome,
@@ -114,21 +121,21 @@ fn calibrate_depth(
     target_m: f64,
     first_guess: f64,
     effort: &mut Effort,
-    observer: &mut dyn Observer,
+    observer: &mut Tracker,
 ) -> Result<DepthCalibration, SimError> {
     let stop = EarlyStop {
         after_constant_s: Some(DEPTH_WINDOW_S),
         ..Default::default()
     };
     m.set_tine_depth(first_guess);
+    observer.begin_probe();
     let p = run::probe_model(m, stop, observer)?;
     effort.add(p.simulated_time_s);
-    let probed = p.constant_speed.map_or(f64::NAN, |c| c.tine_depth_m);
+    let probed = p.constant_speed.map(|c| c.tine_depth_m);
     // No constant-speed section (the robot never got going): keep the first guess.
-    let set = if probed.is_finite() {
-        first_guess + (target_m - probed) / DEPTH_SLOPE
-    } else {
-        first_guess
+    let set = match probed {
+        Some(d) => first_guess + (target_m - d) / DEPTH_SLOPE,
+        None => first_guess,
     };
     Ok(DepthCalibration {
         target_depth_m: target_m,
@@ -145,9 +152,10 @@ fn gain_probe(
     p_gain: f64,
     settled: Option<&Settled>,
     effort: &mut Effort,
-    observer: &mut dyn Observer,
+    observer: &mut Tracker,
 ) -> Result<Probe, SimError> {
     m.p_gain = p_gain;
+    observer.begin_probe();
     let stop = EarlyStop {
         at_target: true,
         at_deceleration: true,
@@ -180,7 +188,7 @@ fn search_gain(
     start: f64,
     settled: Option<&Settled>,
     effort: &mut Effort,
-    observer: &mut dyn Observer,
+    observer: &mut Tracker,
 ) -> Result<GainSearch, SimError> {
     let mut reached = |m: &mut Model,
                        g: f64,
@@ -263,7 +271,27 @@ pub fn calibrate(
     observer: &mut dyn Observer,
 ) -> Result<Calibrated, SimError> {
     scenario.validate()?;
-    let mut m = Model::new(scenario);
+    calibrate_model(
+        scenario,
+        Model::new(scenario),
+        depth,
+        gain,
+        &ChannelSet::all(),
+        observer,
+    )
+}
+
+/// [`calibrate`] of a prepared model of `scenario`, recording `channels` of the final run's
+/// series.
+pub fn calibrate_model(
+    scenario: &Scenario,
+    mut m: Model,
+    depth: DepthChoice,
+    gain: GainChoice,
+    channels: &ChannelSet,
+    observer: &mut dyn Observer,
+) -> Result<Calibrated, SimError> {
+    let observer = &mut Tracker::new(observer, depth, gain);
     let mut effort = Effort::default();
     let mut depth_result = None;
     let mut gain_result: Option<GainSearch> = None;
@@ -279,7 +307,15 @@ pub fn calibrate(
     let mut round = 0;
     loop {
         round += 1;
-        let settled = Settled::new(&m, observer)?;
+        let last_round = !matches!(depth, DepthChoice::Target(_)) || round == MAX_ROUNDS;
+        // Without a calibration the settling is the start of the one full run.
+        let probing = matches!(depth, DepthChoice::Target(_)) || gain == GainChoice::AUTO;
+        if probing {
+            observer.begin_probe();
+        } else {
+            observer.begin_full_run(round, true);
+        }
+        let settled = Settled::new(&m, channels, observer)?;
         if let Some(s) = &settled {
             effort.add(s.simulated_s(&m));
         }
@@ -289,9 +325,12 @@ pub fn calibrate(
             m.p_gain = g.p_gain;
             gain_result = Some(g);
         }
+        if probing {
+            observer.begin_full_run(round, last_round);
+        }
         let o = match settled.as_ref().filter(|s| s.fits(&m)) {
             Some(s) => run::run_settled(&m, s, observer)?,
-            None => run::run_model(&m, observer)?,
+            None => run::run_model_recording(&m, channels, observer)?,
         };
         effort.add(
             o.simulated_time_s
@@ -316,6 +355,7 @@ pub fn calibrate(
             _ => break,
         }
     }
+    observer.finish();
     if let (Some(d), Some(c)) = (depth_result.as_mut(), &outcome.constant_speed) {
         d.converged = (d.target_depth_m - c.tine_depth_m).abs() <= DEPTH_TOLERANCE_M;
     }
@@ -329,4 +369,126 @@ pub fn calibrate(
         gain: gain_result,
         effort,
     })
+}
+
+/// Turns the progress of each run of a calibration into the progress of the whole request:
+/// every run gets a slot of the fraction still to go, sized by its weight against the weight
+/// expected to remain, so the fraction only grows and reaches 1 at the end of the final run.
+struct Tracker<'a> {
+    inner: &'a mut dyn Observer,
+    stage: Stage,
+    /// Probes begun so far and their upper bound.
+    probes: u32,
+    probes_at_most: u32,
+    /// Weight of the runs expected to remain, this one included.
+    remaining: f64,
+    /// The slot of the current run: [base, base + share].
+    base: f64,
+    share: f64,
+    /// The last fraction reported.
+    last: f64,
+    /// Whether no run of the request can follow the current one.
+    last_run: bool,
+}
+
+/// Weight of a probe and of a full run in the fraction (a full run simulates about three times
+/// as long as a probe).
+const PROBE_WEIGHT: f64 = 1.0;
+const FULL_RUN_WEIGHT: f64 = 3.0;
+/// Probes a typical calibration needs: one depth probe, one settling, five gain probes.
+const TYPICAL_DEPTH_PROBES: f64 = 1.0;
+const TYPICAL_GAIN_PROBES: f64 = 6.0;
+
+impl<'a> Tracker<'a> {
+    fn new(inner: &'a mut dyn Observer, depth: DepthChoice, gain: GainChoice) -> Self {
+        let depth_search = matches!(depth, DepthChoice::Target(_));
+        let auto = gain == GainChoice::AUTO;
+        // Upper bound: a depth probe, then per round a settling and the gain probes (a ladder
+        // walk and three bisections at most).
+        let gain_probes_at_most = if auto {
+            GAIN_LADDER.len() as u32 + 4
+        } else {
+            0
+        };
+        let rounds = if depth_search { MAX_ROUNDS } else { 1 };
+        let probes_at_most = u32::from(depth_search)
+            + rounds * (u32::from(depth_search || auto) + gain_probes_at_most);
+        let typical = f64::from(u8::from(depth_search)) * TYPICAL_DEPTH_PROBES
+            + if auto { TYPICAL_GAIN_PROBES } else { 0.0 };
+        Tracker {
+            inner,
+            stage: Stage::FullRun { round: 1, of: 1 },
+            probes: 0,
+            probes_at_most,
+            remaining: typical * PROBE_WEIGHT + FULL_RUN_WEIGHT,
+            base: 0.0,
+            share: 0.0,
+            last: 0.0,
+            last_run: false,
+        }
+    }
+
+    /// Starts the next slot, of weight `w`.
+    fn begin(&mut self, w: f64) {
+        self.base = self.last;
+        let rest = 1.0 - self.base;
+        // Never expect less than this run and, unless it is the last, a little more.
+        let reserve = if self.last_run { 0.0 } else { PROBE_WEIGHT };
+        self.remaining = self.remaining.max(w + reserve);
+        self.share = rest * w / self.remaining;
+        self.remaining -= w;
+    }
+
+    fn begin_probe(&mut self) {
+        self.probes += 1;
+        self.probes_at_most = self.probes_at_most.max(self.probes);
+        self.stage = Stage::CalibrationProbe {
+            n: self.probes,
+            of: self.probes_at_most,
+        };
+        self.last_run = false;
+        self.begin(PROBE_WEIGHT);
+    }
+
+    fn begin_full_run(&mut self, round: u32, last: bool) {
+        let of = if last { round } else { MAX_ROUNDS };
+        self.stage = Stage::FullRun { round, of };
+        self.last_run = last;
+        self.remaining = FULL_RUN_WEIGHT;
+        self.begin(FULL_RUN_WEIGHT);
+    }
+
+    /// The request is done: report 1 if the last run did not end on it.
+    fn finish(&mut self) {
+        if self.last < 1.0 {
+            let _ = self.inner.progress(Progress {
+                stage: self.stage,
+                phase: run::Phase::MainCycle,
+                simulated_s: 0.0,
+                expected_s: 0.0,
+                fraction: 1.0,
+            });
+            self.last = 1.0;
+        }
+    }
+}
+
+impl Observer for Tracker<'_> {
+    fn progress(&mut self, p: Progress) -> Flow {
+        let end_of_request = self.last_run && p.fraction >= 1.0;
+        let fraction = if end_of_request {
+            1.0
+        } else {
+            // Below the slot's end, so that a slot never overflows into the next.
+            (self.base + self.share * p.fraction.min(1.0))
+                .max(self.last)
+                .min(1.0)
+        };
+        self.last = fraction;
+        self.inner.progress(Progress {
+            stage: self.stage,
+            fraction,
+            ..p
+        })
+    }
 }

@@ -6,11 +6,11 @@ use super::outcome::Losses;
 /// Joules to watt-hours.
 pub const J_PER_WH: f64 = 3600.0;
 
-/// Energy flows between two states, in Wh.
+/// Energy flows between two states [Wh].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EnergyWindow {
     pub battery_wh: f64,
-    pub losses_wh: Losses,
+    pub losses: Losses,
     pub regenerated_wh: f64,
     pub mechanical_change_wh: f64,
 }
@@ -19,53 +19,28 @@ impl EnergyWindow {
     /// Flows from `start` to `end`; `mechanical_*` are the mechanical energies at both ends [J].
     pub fn between(start: &State, end: &State, mechanical_start: f64, mechanical_end: f64) -> Self {
         let delta = |i: usize| (end[i] - start[i]) / J_PER_WH;
-        let losses_wh = Losses {
+        let losses = Losses {
             // Power into the contacts minus the power the tire forces deliver to the body.
-            robot_tires: delta(ix::AXLE_INPUT) - delta(ix::BODY_POWER),
-            harrow_tires: delta(ix::HARROW_TIRE_LOSS),
-            tines: delta(ix::TINE_WORK),
-            motor: delta(ix::MOTOR_LOSS),
-            drivetrain: delta(ix::GEAR_LOSS),
-            brakes: delta(ix::BRAKE_LOSS),
-            battery: delta(ix::BATTERY_LOSS),
-            auxiliary: delta(ix::AUXILIARY),
+            robot_tires_wh: delta(ix::AXLE_INPUT) - delta(ix::BODY_POWER),
+            harrow_tires_wh: delta(ix::HARROW_TIRE_LOSS),
+            tines_wh: delta(ix::TINE_WORK),
+            motor_wh: delta(ix::MOTOR_LOSS),
+            drivetrain_wh: delta(ix::GEAR_LOSS),
+            brakes_wh: delta(ix::BRAKE_LOSS),
+            battery_wh: delta(ix::BATTERY_LOSS),
+            auxiliary_wh: delta(ix::AUXILIARY),
         };
         EnergyWindow {
             battery_wh: delta(ix::BATTERY_ENERGY),
-            losses_wh,
+            losses,
             regenerated_wh: delta(ix::REGENERATED),
             mechanical_change_wh: (mechanical_end - mechanical_start) / J_PER_WH,
         }
     }
 
-    /// (battery − Σ losses − ΔE_mech) / battery (MODEL §11.4).
+    /// (battery − Σ losses − ΔE_mech) / battery, dimensionless (MODEL §11.4).
     pub fn residual(&self) -> f64 {
-        let l = &self.losses_wh;
-        let sum = l.robot_tires
-            + l.harrow_tires
-            + l.tines
-            + l.motor
-            + l.drivetrain
-            + l.brakes
-            + l.battery
-            + l.auxiliary;
-        (self.battery_wh - sum - self.mechanical_change_wh) / self.battery_wh
-    }
-
-    /// The losses per km for a travelled `distance_m`.
-    pub fn losses_per_km(&self, distance_m: f64) -> Losses {
-        let per_km = |wh: f64| 1000.0 * wh / distance_m;
-        let l = &self.losses_wh;
-        Losses {
-            robot_tires: per_km(l.robot_tires),
-            harrow_tires: per_km(l.harrow_tires),
-            tines: per_km(l.tines),
-            motor: per_km(l.motor),
-            drivetrain: per_km(l.drivetrain),
-            brakes: per_km(l.brakes),
-            battery: per_km(l.battery),
-            auxiliary: per_km(l.auxiliary),
-        }
+        (self.battery_wh - self.losses.total_wh() - self.mechanical_change_wh) / self.battery_wh
     }
 }
 

@@ -595,49 +595,54 @@ pub fn mechanical_energy(m: &Model, y: &State) -> f64 {
 
 /// The series sample of one step.
 pub fn sample(m: &Model, t: f64, y: &State, d: &Discrete) -> Sample {
+    use super::outcome::{BASE_CHANNELS, MAX_CHANNELS, ROW_CHANNELS};
     let cmd = &d.held.commands;
     let (front, rear) = axle_states(m, y, cmd);
     let power = m.auxiliary_w + front.electrical_power_w + rear.electrical_power_w;
     let b = m.battery.state(y[ix::SOD], power);
-    let last = m.row_count - 1;
-    Sample {
-        time_s: t,
-        reference_speed_kmh: 3.6 * d.reference,
-        speed_kmh: 3.6 * y[ix::VX],
-        position_m: y[ix::X],
-        distance_m: y[ix::MAIN_DISTANCE],
-        slip_front: d.slip_front,
-        slip_rear: d.slip_rear,
-        slip_harrow: d.slip_harrow,
-        force_x_front_n: d.front.longitudinal(),
-        force_x_rear_n: d.rear.longitudinal(),
-        force_x_harrow_n: d.harrow.longitudinal(),
-        force_z_front_n: d.front.vertical(),
-        force_z_rear_n: d.rear.vertical(),
-        force_z_harrow_n: d.harrow.vertical(),
-        sinkage_front_m: -d.front_bottom_z,
-        sinkage_rear_m: -(d.rear_bottom_z - d.rear_rut_z),
-        sinkage_harrow_m: -d.harrow_bottom_z,
-        hook_force_x_n: -d.hook_x,
-        hook_force_z_n: -d.hook_z,
-        tine_force_x_front_n: d.tine_fx[0],
-        tine_force_x_back_n: d.tine_fx[last],
-        tine_force_z_front_n: d.tine_fz[0],
-        tine_force_z_back_n: d.tine_fz[last],
-        tine_tip_z_front_m: d.tine_tip_z[0],
-        tine_tip_z_back_m: d.tine_tip_z[last],
-        pitch_rad: y[ix::PITCH],
-        harrow_pitch_rad: y[ix::HARROW_PITCH],
-        motor_torque_front_nm: front.motor_torque_nm,
-        motor_torque_rear_nm: rear.motor_torque_nm,
-        motor_power_front_w: front.motor_power_w,
-        motor_power_rear_w: rear.motor_power_w,
-        battery_power_w: power,
-        battery_current_a: b.current_a,
-        soc: 1.0 - y[ix::SOD],
-        throttle_front: cmd.throttle_front,
-        throttle_rear: cmd.throttle_rear,
-        brake_front: cmd.brake_front,
-        brake_rear: cmd.brake_rear,
+    // In the order of `outcome::CHANNELS`.
+    let base: [f64; BASE_CHANNELS] = [
+        t,
+        3.6 * d.reference,
+        3.6 * y[ix::VX],
+        y[ix::X],
+        y[ix::MAIN_DISTANCE],
+        d.slip_front,
+        d.slip_rear,
+        d.slip_harrow,
+        d.front.longitudinal(),
+        d.rear.longitudinal(),
+        d.harrow.longitudinal(),
+        d.front.vertical(),
+        d.rear.vertical(),
+        d.harrow.vertical(),
+        -d.front_bottom_z,
+        -(d.rear_bottom_z - d.rear_rut_z),
+        -d.harrow_bottom_z,
+        // MODEL's F_hook on the robot is (−hook_x, −hook_z): the draft resists, the load presses.
+        d.hook_x,
+        -d.hook_z,
+        y[ix::PITCH],
+        y[ix::HARROW_PITCH],
+        front.motor_torque_nm,
+        rear.motor_torque_nm,
+        front.motor_power_w,
+        rear.motor_power_w,
+        power,
+        b.current_a,
+        1.0 - y[ix::SOD],
+        cmd.throttle_front,
+        cmd.throttle_rear,
+        cmd.brake_front,
+        cmd.brake_rear,
+    ];
+    let mut s = [0.0; MAX_CHANNELS];
+    s[..BASE_CHANNELS].copy_from_slice(&base);
+    for row in 0..m.row_count {
+        let at = BASE_CHANNELS + ROW_CHANNELS * row;
+        s[at] = -d.tine_tip_z[row];
+        s[at + 1] = -d.tine_fx[row];
+        s[at + 2] = d.tine_fz[row];
     }
+    s
 }

@@ -4,8 +4,12 @@
 use super::control::CycleReference;
 use super::energy::{EnergyWindow, kwh_per_ha};
 use super::engine::{self, Discrete, State, StepError, ix};
-use super::model::Model;
-use super::outcome::{ConstantSpeed, FailureReason, Outcome, Series};
+use super::model::{MAX_TINE_ROWS, Model};
+use serde::{Deserialize, Serialize};
+
+use super::outcome::{
+    ChannelSet, ConstantSpeed, Failure, FailureReason, MainCycle, Outcome, Recorder, TineRow,
+};
 use super::scenario::{Scenario, ScenarioError};
 use super::terrain::Terrain;
 
@@ -16,8 +20,8 @@ pub const MODEL_VERSION: &str = concat!(
     " (eAgriBot V4 reference model)"
 );
 
-/// How often the observer hears from a run, in steps.
-const PROGRESS_EVERY: u64 = 1000;
+/// How often the observer hears from a run, in simulated seconds (and at each phase change).
+pub const PROGRESS_INTERVAL_S: f64 = 0.25;
 /// Success threshold on the target speed (MODEL §11.3).
 const TARGET_FRACTION: f64 = 0.98;
 /// A run that never leaves the low-speed slip blend of MODEL §5 (below ≈ 2 km/h the "slip" the
@@ -27,12 +31,42 @@ fn did_not_move_speed(m: &Model) -> f64 {
     m.slip_blend_robot.min(0.5 * m.cycle.speed)
 }
 
+/// The phase of the operation cycle a run is in (MODEL §2.6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// Robot and harrow settle onto the soil at standstill.
+    Settling,
+    /// The pre-cycle: the robot pulls the tines into the soil.
+    PreCycle,
+    /// The main cycle: acceleration, constant speed, deceleration, end delay.
+    MainCycle,
+}
+
+/// Which run of a request a progress report is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Stage {
+    /// A short calibration probe (a depth probe, a gain probe, or the settling they share):
+    /// probe `n` of at most `of` (an upper bound; most calibrations need far fewer).
+    CalibrationProbe { n: u32, of: u32 },
+    /// A full run of the cycle. A calibration checks its depth with a full run and may correct
+    /// it and run again: `round` of at most `of`; the last full run is the one reported.
+    FullRun { round: u32, of: u32 },
+}
+
 /// A progress report.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Progress {
+    pub stage: Stage,
+    pub phase: Phase,
+    /// Simulated time of the current run [s].
     pub simulated_s: f64,
-    /// Nominal simulated duration of the whole run.
+    /// Nominal simulated duration of a complete run [s].
     pub expected_s: f64,
+    /// Fraction of the whole request done, 0–1; it never decreases within a request and is 1
+    /// at the end of the last run.
+    pub fraction: f64,
 }
 
 /// What the caller wants after a progress report.
@@ -70,11 +104,12 @@ pub enum SimError {
     Cancelled,
 }
 
-/// Running means over the constant-speed section.
+/// Running sums over the constant-speed section.
 #[derive(Default, Clone)]
 struct Averages {
     n: f64,
     sum: ConstantSpeed,
+    rows: [TineRow; MAX_TINE_ROWS],
     /// Steps with traction control cutting a driven axle, and with a driven axle at full throttle.
     traction_limited: f64,
     saturated: f64,
@@ -85,25 +120,23 @@ impl Averages {
         let s = &mut self.sum;
         let cmd = &d.held.commands;
         let (front, rear) = engine::axle_states(m, y, cmd);
-        let last = m.row_count - 1;
-        let tine_x: f64 = d.tine_fx[..m.row_count].iter().sum();
-        let tine_z: f64 = d.tine_fz[..m.row_count].iter().sum();
+        for (i, r) in self.rows[..m.row_count].iter_mut().enumerate() {
+            r.depth_m -= d.tine_tip_z[i];
+            r.draft_force_n -= d.tine_fx[i];
+            r.vertical_force_n += d.tine_fz[i];
+        }
         s.speed_kmh += 3.6 * y[ix::VX];
-        s.slip_front += d.slip_front;
-        s.slip_rear += d.slip_rear;
-        s.draft_force_n += d.hook_x;
-        s.tine_force_x_n -= tine_x;
-        s.tine_force_z_n -= tine_z;
-        s.tine_depth_front_m -= d.tine_tip_z[0];
-        s.tine_depth_back_m -= d.tine_tip_z[last];
-        s.rear_tire_bottom_z_m += d.rear_bottom_z;
-        s.harrow_tire_bottom_z_m += d.harrow_bottom_z;
-        s.front_axle_force_x_n += d.front.longitudinal();
-        s.rear_axle_force_x_n += d.rear.longitudinal();
-        s.motor_power_front_kw += front.motor_power_w / 1000.0;
-        s.motor_power_rear_kw += rear.motor_power_w / 1000.0;
-        s.motor_torque_front_nm += front.motor_torque_nm;
-        s.motor_torque_rear_nm += rear.motor_torque_nm;
+        s.front_axle_slip += d.slip_front;
+        s.rear_axle_slip += d.slip_rear;
+        s.hook_draft_force_n += d.hook_x;
+        s.rear_axle_wheel_bottom_height_m += d.rear_bottom_z;
+        s.harrow_axle_wheel_bottom_height_m += d.harrow_bottom_z;
+        s.front_axle_longitudinal_force_n += d.front.longitudinal();
+        s.rear_axle_longitudinal_force_n += d.rear.longitudinal();
+        s.front_motor_power_w += front.motor_power_w;
+        s.rear_motor_power_w += rear.motor_power_w;
+        s.front_motor_torque_nm += front.motor_torque_nm;
+        s.rear_motor_torque_nm += rear.motor_torque_nm;
         self.n += 1.0;
         if cmd.limited_front || cmd.limited_rear {
             self.traction_limited += 1.0;
@@ -116,33 +149,41 @@ impl Averages {
         }
     }
 
-    fn mean(&self) -> Option<ConstantSpeed> {
+    /// The means; `None` without a constant-speed section or when a mean is not finite.
+    fn mean(&self, m: &Model) -> Option<ConstantSpeed> {
         if self.n == 0.0 {
             return None;
         }
         let s = &self.sum;
         let n = self.n;
-        let front = s.tine_depth_front_m / n;
-        let back = s.tine_depth_back_m / n;
-        Some(ConstantSpeed {
+        let rows: Vec<TineRow> = self.rows[..m.row_count]
+            .iter()
+            .map(|r| TineRow {
+                depth_m: r.depth_m / n,
+                draft_force_n: r.draft_force_n / n,
+                vertical_force_n: r.vertical_force_n / n,
+            })
+            .collect();
+        let c = ConstantSpeed {
             speed_kmh: s.speed_kmh / n,
-            slip_front: s.slip_front / n,
-            slip_rear: s.slip_rear / n,
-            draft_force_n: s.draft_force_n / n,
-            tine_force_x_n: s.tine_force_x_n / n,
-            tine_force_z_n: s.tine_force_z_n / n,
-            tine_depth_front_m: front,
-            tine_depth_back_m: back,
-            tine_depth_m: 0.5 * (front + back),
-            rear_tire_bottom_z_m: s.rear_tire_bottom_z_m / n,
-            harrow_tire_bottom_z_m: s.harrow_tire_bottom_z_m / n,
-            front_axle_force_x_n: s.front_axle_force_x_n / n,
-            rear_axle_force_x_n: s.rear_axle_force_x_n / n,
-            motor_power_front_kw: s.motor_power_front_kw / n,
-            motor_power_rear_kw: s.motor_power_rear_kw / n,
-            motor_torque_front_nm: s.motor_torque_front_nm / n,
-            motor_torque_rear_nm: s.motor_torque_rear_nm / n,
-        })
+            front_axle_slip: s.front_axle_slip / n,
+            rear_axle_slip: s.rear_axle_slip / n,
+            hook_draft_force_n: s.hook_draft_force_n / n,
+            tine_draft_force_n: rows.iter().map(|r| r.draft_force_n).sum(),
+            tine_vertical_force_n: rows.iter().map(|r| r.vertical_force_n).sum(),
+            // The mean over the rows: for the paper's two rows, (front + back) / 2.
+            tine_depth_m: rows.iter().map(|r| r.depth_m).sum::<f64>() / rows.len() as f64,
+            tine_rows: rows,
+            rear_axle_wheel_bottom_height_m: s.rear_axle_wheel_bottom_height_m / n,
+            harrow_axle_wheel_bottom_height_m: s.harrow_axle_wheel_bottom_height_m / n,
+            front_axle_longitudinal_force_n: s.front_axle_longitudinal_force_n / n,
+            rear_axle_longitudinal_force_n: s.rear_axle_longitudinal_force_n / n,
+            front_motor_power_w: s.front_motor_power_w / n,
+            rear_motor_power_w: s.rear_motor_power_w / n,
+            front_motor_torque_nm: s.front_motor_torque_nm / n,
+            rear_motor_torque_nm: s.rear_motor_torque_nm / n,
+        };
+        c.is_finite().then_some(c)
     }
 }
 
@@ -163,6 +204,17 @@ pub fn simulate(scenario: &Scenario, observer: &mut dyn Observer) -> Result<Outc
     scenario.validate()?;
     let model = Model::new(scenario);
     run_model(&model, observer)
+}
+
+/// [`simulate`], recording only `channels` of the series.
+pub fn simulate_recording(
+    scenario: &Scenario,
+    channels: &ChannelSet,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, SimError> {
+    scenario.validate()?;
+    let model = Model::new(scenario);
+    run_model_recording(&model, channels, observer)
 }
 
 /// When a search run may stop before the cycle is over.
@@ -204,13 +256,25 @@ struct Trace {
     averages: Averages,
     time_to_target: Option<f64>,
     peak_speed: Option<f64>,
-    series: Option<Series>,
+    series: Option<Recorder>,
 }
 
 /// Runs a prepared model (MODEL §2.5–2.7) and evaluates it (§11).
 pub fn run_model(m: &Model, observer: &mut dyn Observer) -> Result<Outcome, SimError> {
-    let trace = run_loop(m, EarlyStop::default(), observer)?;
-    Ok(evaluate(m, trace))
+    run_model_recording(m, &ChannelSet::all(), observer)
+}
+
+/// [`run_model`], recording only `channels` of the series (when the model records one).
+pub fn run_model_recording(
+    m: &Model,
+    channels: &ChannelSet,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, SimError> {
+    let mut r = Runner::new(m, channels);
+    let end = r
+        .run(m, EarlyStop::default(), None, observer)?
+        .expect("runs until a stop condition");
+    Ok(evaluate(m, r.trace(m, end)))
 }
 
 /// A search run: stops early as `stop` says and reports the target and the averages.
@@ -228,8 +292,12 @@ fn probe_of(m: &Model, stop: EarlyStop, trace: Trace) -> Probe {
         !(trace.end == End::Early && trace.time_to_target.is_none() && !stop.at_deceleration);
     let simulated_time_s = trace.t_last;
     let time_to_target_s = trace.time_to_target;
-    let constant_speed = trace.averages.mean();
-    let failure_reason = if decided { classify(m, &trace).0 } else { None };
+    let constant_speed = trace.averages.mean(m);
+    let failure_reason = if decided {
+        classify(m, &trace).map(|f| f.0)
+    } else {
+        None
+    };
     Probe {
         time_to_target_s,
         constant_speed,
@@ -246,7 +314,9 @@ struct Runner {
     y: State,
     terrain: Terrain,
     cycle: CycleReference,
-    series: Option<Series>,
+    series: Option<Recorder>,
+    /// The phase of the last progress report.
+    reported_phase: Option<Phase>,
     // Main-cycle bookkeeping (MODEL §11.2, 1-based MATLAB indices i ↔ 0-based steps k = i − 1).
     /// 0-based step of i_mc.
     main_index: Option<u64>,
@@ -271,7 +341,7 @@ struct Runner {
 }
 
 impl Runner {
-    fn new(m: &Model) -> Self {
+    fn new(m: &Model, channels: &ChannelSet) -> Self {
         let y = engine::initial_state(m);
         let second_pass_x = if m.second_pass_rear {
             m.rear_wheel.x
@@ -291,13 +361,10 @@ impl Runner {
             ),
             cycle: CycleReference::default(),
             series: m.series_every.map(|every| {
-                let mut s = Series {
-                    interval_s: every as f64 * m.h,
-                    ..Default::default()
-                };
-                s.reserve((m.nominal_time_s / m.h) as usize / every as usize + 2);
-                s
+                let capacity = (m.nominal_time_s / m.h) as usize / every as usize + 2;
+                Recorder::new(every as f64 * m.h, channels, m.row_count, capacity)
             }),
+            reported_phase: None,
             main_index: None,
             baseline: None,
             distance: 0.0,
@@ -315,9 +382,65 @@ impl Runner {
         }
     }
 
+    /// The cycle phase at time `t`.
+    fn phase(&self, m: &Model, t: f64) -> Phase {
+        if t < m.cycle.settle_s {
+            Phase::Settling
+        } else if self
+            .cycle
+            .main_start(&m.cycle)
+            .is_some_and(|t_mc| t >= t_mc)
+        {
+            Phase::MainCycle
+        } else {
+            Phase::PreCycle
+        }
+    }
+
+    /// Reports progress at time `t`; `done` at the end of the run.
+    fn report(
+        &mut self,
+        m: &Model,
+        t: f64,
+        phase: Phase,
+        done: bool,
+        observer: &mut dyn Observer,
+    ) -> Flow {
+        self.reported_phase = Some(phase);
+        let fraction = if done {
+            1.0
+        } else {
+            (t / m.nominal_time_s).clamp(0.0, 1.0)
+        };
+        observer.progress(Progress {
+            stage: Stage::FullRun { round: 1, of: 1 },
+            phase,
+            simulated_s: t,
+            expected_s: m.nominal_time_s,
+            fraction,
+        })
+    }
+
     /// Runs steps until a stop condition holds, or until step `pause_at` is about to be taken
-    /// (then `Ok(None)`).
+    /// (then `Ok(None)`). A run that stops reports `fraction` 1 last (a cancellation then is
+    /// too late to matter).
     fn run(
+        &mut self,
+        m: &Model,
+        stop: EarlyStop,
+        pause_at: Option<u64>,
+        observer: &mut dyn Observer,
+    ) -> Result<Option<End>, SimError> {
+        let end = self.steps(m, stop, pause_at, observer)?;
+        if end.is_some() {
+            let t = self.k as f64 * m.h;
+            let phase = self.phase(m, t);
+            self.report(m, t, phase, true, observer);
+        }
+        Ok(end)
+    }
+
+    fn steps(
         &mut self,
         m: &Model,
         stop: EarlyStop,
@@ -327,6 +450,7 @@ impl Runner {
         let h = m.h;
         let v_max = m.cycle.speed;
         let steps_per_second = (1.0 / h).round().max(1.0) as u64;
+        let steps_per_report = (PROGRESS_INTERVAL_S / h).round().max(1.0) as u64;
         loop {
             if pause_at == Some(self.k) {
                 return Ok(None);
@@ -428,11 +552,9 @@ impl Runner {
             } else if t - self.progress_t > m.stall_timeout_s {
                 return Ok(Some(End::Stalled));
             }
-            if k.is_multiple_of(PROGRESS_EVERY)
-                && observer.progress(Progress {
-                    simulated_s: t,
-                    expected_s: m.nominal_time_s,
-                }) == Flow::Cancel
+            let phase = self.phase(m, t);
+            if (k.is_multiple_of(steps_per_report) || self.reported_phase != Some(phase))
+                && self.report(m, t, phase, false, observer) == Flow::Cancel
             {
                 return Err(SimError::Cancelled);
             }
@@ -463,7 +585,7 @@ impl Runner {
 }
 
 fn run_loop(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<Trace, SimError> {
-    let mut r = Runner::new(m);
+    let mut r = Runner::new(m, &ChannelSet::all());
     let end = r
         .run(m, stop, None, observer)?
         .expect("runs until a stop condition");
@@ -482,9 +604,14 @@ pub struct Settled {
 }
 
 impl Settled {
-    /// Settles `m` (the first `cycle.settle_time_s` of the run).
-    pub fn new(m: &Model, observer: &mut dyn Observer) -> Result<Option<Settled>, SimError> {
-        let mut r = Runner::new(m);
+    /// Settles `m` (the first `cycle.settle_time_s` of the run), recording `channels` of the
+    /// series for the runs that resume it.
+    pub fn new(
+        m: &Model,
+        channels: &ChannelSet,
+        observer: &mut dyn Observer,
+    ) -> Result<Option<Settled>, SimError> {
+        let mut r = Runner::new(m, channels);
         let pause = (m.cycle.settle_s / m.h).round() as u64;
         match r.run(m, EarlyStop::default(), Some(pause), observer)? {
             Some(_) => Ok(None),
@@ -551,9 +678,11 @@ pub fn probe_settled(
     Ok(probe_of(m, stop, trace))
 }
 
-/// The outcome of a complete run (MODEL §11).
+/// The outcome of a complete run (MODEL §11). The main-cycle energy metrics are given for a
+/// successful run only (and only when they are finite).
 fn evaluate(m: &Model, trace: Trace) -> Outcome {
-    let (reason, detail) = classify(m, &trace);
+    let failure = classify(m, &trace).map(|(reason, detail)| Failure { reason, detail });
+    let constant_speed = trace.averages.mean(m);
     let Trace {
         end,
         y,
@@ -561,53 +690,66 @@ fn evaluate(m: &Model, trace: Trace) -> Outcome {
         main_start,
         baseline,
         distance,
-        averages,
         time_to_target,
         peak_speed,
         series,
+        ..
     } = trace;
-    let mut outcome = Outcome {
-        success: false,
-        failure_reason: None,
-        failure_detail: None,
-        wh_per_km: None,
-        kwh_per_ha: None,
-        ha_per_charge: None,
-        time_to_target_s: time_to_target,
-        cycle_duration_s: None,
-        main_cycle_energy_wh: None,
-        main_cycle_distance_m: None,
-        regenerated_wh: 0.0,
-        losses_wh_per_km: None,
-        mechanical_energy_change_wh: None,
-        energy_balance_residual: None,
-        peak_speed_kmh: peak_speed.map(|v| 3.6 * v),
-        constant_speed: averages.mean(),
-        simulated_time_s: t_last,
-        p_gain: m.p_gain,
-        model_version: MODEL_VERSION.to_owned(),
-        series,
+    let main_cycle = match (&baseline, main_start) {
+        (Some((start, mech_start)), Some(t_mc))
+            if failure.is_none() && end != End::NonFinite && distance > 0.0 =>
+        {
+            let w = EnergyWindow::between(start, &y, *mech_start, engine::mechanical_energy(m, &y));
+            let wh_per_km = 1000.0 * w.battery_wh / distance;
+            let per_ha = kwh_per_ha(wh_per_km, m.working_width);
+            let c = MainCycle {
+                energy_consumption_wh_per_km: wh_per_km,
+                energy_consumption_kwh_per_ha: per_ha,
+                area_per_charge_ha: m.battery.energy_wh() / 1000.0 / per_ha,
+                battery_energy_wh: w.battery_wh,
+                distance_m: distance,
+                duration_s: t_last - t_mc,
+                regenerated_energy_wh: w.regenerated_wh,
+                mechanical_energy_change_wh: w.mechanical_change_wh,
+                energy_balance_residual: w.residual(),
+                losses: w.losses,
+                losses_per_km: w.losses.per_km(distance),
+            };
+            let numbers = [
+                c.energy_consumption_wh_per_km,
+                c.energy_consumption_kwh_per_ha,
+                c.area_per_charge_ha,
+                c.battery_energy_wh,
+                c.duration_s,
+                c.regenerated_energy_wh,
+                c.mechanical_energy_change_wh,
+                c.energy_balance_residual,
+                c.losses.total_wh(),
+            ];
+            numbers.iter().all(|v| v.is_finite()).then_some(c)
+        }
+        _ => None,
     };
-    let finite = !matches!(end, End::NonFinite);
-    if let (Some((start, mech_start)), true, true) = (&baseline, finite, distance > 0.0) {
-        let w = EnergyWindow::between(start, &y, *mech_start, engine::mechanical_energy(m, &y));
-        let wh_per_km = 1000.0 * w.battery_wh / distance;
-        let per_ha = kwh_per_ha(wh_per_km, m.working_width);
-        outcome.wh_per_km = Some(wh_per_km);
-        outcome.kwh_per_ha = Some(per_ha);
-        outcome.ha_per_charge = Some(m.battery.energy_wh() / 1000.0 / per_ha);
-        outcome.main_cycle_energy_wh = Some(w.battery_wh);
-        outcome.main_cycle_distance_m = Some(distance);
-        outcome.regenerated_wh = w.regenerated_wh;
-        outcome.losses_wh_per_km = Some(w.losses_per_km(distance));
-        outcome.mechanical_energy_change_wh = Some(w.mechanical_change_wh);
-        outcome.energy_balance_residual = Some(w.residual());
-        outcome.cycle_duration_s = main_start.map(|t_mc| t_last - t_mc);
+    // A successful run without finite energy metrics would be a defect: say so rather than
+    // report a success without them.
+    let failure = match (failure, main_cycle) {
+        (None, None) => Some(Failure {
+            reason: FailureReason::NonFiniteState,
+            detail: "the main-cycle energy metrics are not finite".to_owned(),
+        }),
+        (f, _) => f,
+    };
+    Outcome {
+        success: failure.is_none(),
+        failure,
+        p_gain: m.p_gain,
+        main_cycle,
+        time_to_target_s: time_to_target,
+        peak_speed_kmh: peak_speed.map(|v| 3.6 * v),
+        constant_speed,
+        simulated_time_s: t_last,
+        series: series.map(|r| r.series),
     }
-    outcome.success = reason.is_none();
-    outcome.failure_reason = reason;
-    outcome.failure_detail = detail;
-    outcome
 }
 
 /// The last six 1-s mean speeds of the constant-speed section.
@@ -638,46 +780,46 @@ impl SecondMeans {
 }
 
 /// Success or the failure reason of a run (MODEL §11.3).
-fn classify(m: &Model, trace: &Trace) -> (Option<FailureReason>, Option<String>) {
+fn classify(m: &Model, trace: &Trace) -> Option<(FailureReason, String)> {
     let v_max = m.cycle.speed;
     let target = 3.6 * v_max;
     match &trace.end {
-        End::Completed | End::Early if trace.time_to_target.is_some() => (None, None),
-        End::Completed | End::Early if trace.peak_speed.unwrap_or(0.0) < did_not_move_speed(m) => (
-            Some(FailureReason::DidNotMove),
-            Some(format!(
-                "the robot never got faster than {:.2} km/h",
-                3.6 * trace.peak_speed.unwrap_or(0.0)
-            )),
-        ),
+        End::Completed | End::Early if trace.time_to_target.is_some() => None,
+        End::Completed | End::Early if trace.peak_speed.unwrap_or(0.0) < did_not_move_speed(m) => {
+            Some((
+                FailureReason::DidNotMove,
+                format!(
+                    "the robot never got faster than {:.2} km/h",
+                    3.6 * trace.peak_speed.unwrap_or(0.0)
+                ),
+            ))
+        }
         End::Completed | End::Early => {
             let peak = 3.6 * trace.peak_speed.unwrap_or(0.0);
             let n = trace.averages.n.max(1.0);
             let detail = |what: &str| {
-                Some(format!(
-                    "reached at most {peak:.2} km/h of the {target:.2} km/h target: {what}"
-                ))
+                format!("reached at most {peak:.2} km/h of the {target:.2} km/h target: {what}")
             };
             if trace.averages.traction_limited >= trace.averages.saturated
                 && trace.averages.traction_limited > 0.05 * n
             {
-                (
-                    Some(FailureReason::TractionLimited),
+                Some((
+                    FailureReason::TractionLimited,
                     detail("traction control was cutting the drive torque"),
-                )
+                ))
             } else if trace.averages.saturated > 0.05 * n {
-                (
-                    Some(FailureReason::TorqueLimited),
+                Some((
+                    FailureReason::TorqueLimited,
                     detail("the motors were at their torque or power limit"),
-                )
+                ))
             } else {
-                (
-                    Some(FailureReason::GainTooLow),
+                Some((
+                    FailureReason::GainTooLow,
                     detail(&format!(
                         "the P gain of {} leaves too large a speed error",
                         m.p_gain
                     )),
-                )
+                ))
             }
         }
         End::TimeLimit | End::Stalled => {
@@ -690,31 +832,28 @@ fn classify(m: &Model, trace: &Trace) -> (Option<FailureReason>, Option<String>)
                 } else {
                     "ran out of time".to_owned()
                 };
-                (
-                    Some(FailureReason::DidNotMove),
-                    Some(format!(
+                Some((
+                    FailureReason::DidNotMove,
+                    format!(
                         "the robot did not get going ({why}; {:.2} m of the main cycle, at most {:.2} km/h)",
                         moved.max(0.0),
                         3.6 * trace.peak_speed.unwrap_or(0.0)
-                    )),
-                )
+                    ),
+                ))
             } else {
-                (
-                    Some(FailureReason::TimeLimit),
-                    Some(format!(
+                Some((
+                    FailureReason::TimeLimit,
+                    format!(
                         "covered {moved:.1} of {} m before the time limit of {:.0} s",
                         m.cycle.distance_m, m.time_limit_s
-                    )),
-                )
+                    ),
+                ))
             }
         }
-        End::NonFinite => (
-            Some(FailureReason::NonFiniteState),
-            Some(format!(
-                "the state became non-finite at t = {:.3} s",
-                trace.t_last
-            )),
-        ),
-        End::OffGrid(e) => (Some(FailureReason::LeftGroundGrid), Some(e.clone())),
+        End::NonFinite => Some((
+            FailureReason::NonFiniteState,
+            format!("the state became non-finite at t = {:.3} s", trace.t_last),
+        )),
+        End::OffGrid(e) => Some((FailureReason::LeftGroundGrid, e.clone())),
     }
 }

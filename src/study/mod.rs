@@ -2,19 +2,20 @@
 //! matrices, Wh/km statistics, trends and, for the paper's study, the comparison with its
 //! published figures.
 //!
-//! This layer sits on the pure core (`sim`): it adds parallelism (a rayon pool), progress and
-//! cancellation across cases; no I/O.
+//! This layer sits on the pure core (`sim`): it adds parallelism (on the caller's rayon pool),
+//! a result stream and cancellation across cases; no I/O.
 
 pub mod paper;
 pub mod report;
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::sim::calibrate::{self, DepthChoice, Effort, GainChoice};
+use crate::sim::calibrate::{self, DepthCalibration, DepthChoice, Effort, GainChoice, GainSearch};
 use crate::sim::scenario::{FieldError, Scenario, ScenarioError};
 use crate::sim::{Flow, Outcome, Progress, SimError, spec};
 
@@ -78,18 +79,39 @@ pub struct Case {
     pub p_gain: GainChoice,
 }
 
-/// The result of one case, flat: labels, calibration and every outcome field.
+/// The result of one case: its labels, what the calibration found, and the outcome (without
+/// its series).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CaseResult {
+    /// Position of the case in the study's list of cases (0-based).
+    pub case_index: usize,
+    /// The robot's and soil's preset names ("custom" for one given in full).
     pub robot: String,
     pub soil: String,
+    /// The actual average tine depth the case was calibrated for [m]; `null`: the set depth was
+    /// used as given.
     pub target_depth_m: Option<f64>,
-    pub speed_kmh: f64,
+    /// Target (cruise) speed of the cycle [km/h].
+    pub target_speed_kmh: f64,
+    /// The set tine depth the case ran with [m].
     pub set_depth_m: f64,
-    pub calibration: Effort,
+    /// The depth calibration, when the case asked for a target depth.
+    pub depth_calibration: Option<DepthCalibration>,
+    /// The gain search, when the case asked for `"auto"`.
+    pub gain_search: Option<GainSearch>,
+    /// Runs and simulated time of the case, calibration included.
+    pub effort: Effort,
+    /// Wall-clock time of the case [s] (the only number that is not reproducible).
     pub wall_time_s: f64,
-    #[serde(flatten)]
     pub outcome: Outcome,
+}
+
+/// What a study run returns: the finished cases, in case order, and whether it was cancelled
+/// (then only the cases finished by then are there).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyRun {
+    pub results: Vec<CaseResult>,
+    pub cancelled: bool,
 }
 
 /// Why a study did not produce results.
@@ -97,8 +119,6 @@ pub struct CaseResult {
 pub enum StudyError {
     #[error(transparent)]
     Invalid(#[from] ScenarioError),
-    #[error("the study was cancelled")]
-    Cancelled,
 }
 
 fn part_name(spec: &Value, part: &str) -> String {
@@ -232,13 +252,6 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
     }
 }
 
-/// Progress of a study: cases finished out of all.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct StudyProgress {
-    pub done: usize,
-    pub total: usize,
-}
-
 /// Runs one case: calibrate as asked, then the full run.
 pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError> {
     let started = std::time::Instant::now();
@@ -258,12 +271,15 @@ pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError
     }
     let c = calibrate::calibrate(&scenario, depth, case.p_gain, &mut observer)?;
     Ok(CaseResult {
+        case_index: 0,
         robot: case.robot.clone(),
         soil: case.soil.clone(),
         target_depth_m: case.target_depth_m,
-        speed_kmh: c.scenario.cycle.speed_kmh,
+        target_speed_kmh: c.scenario.cycle.speed_kmh,
         set_depth_m: c.scenario.implement.set_depth_m,
-        calibration: c.effort,
+        depth_calibration: c.depth,
+        gain_search: c.gain,
+        effort: c.effort,
         wall_time_s: started.elapsed().as_secs_f64(),
         outcome: Outcome {
             series: None,
@@ -272,20 +288,15 @@ pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError
     })
 }
 
-/// Runs the cases on a rayon pool of `threads` threads (all cores when `None`), slowest first
-/// for a short tail; results come back in the cases' order. `progress` hears of each finished
-/// case; setting `cancel` stops every running case.
+/// Runs the cases on the current rayon pool (the caller's: run this inside `pool.install` to
+/// choose the threads), slowest first for a short tail. `on_result` hears of each case as it
+/// finishes, with its index in `cases`. Setting `cancel` stops every running case and starts
+/// no new one; the cases finished by then are returned, with `cancelled` set.
 pub fn run(
     cases: &[Case],
-    threads: Option<usize>,
-    progress: &(dyn Fn(StudyProgress) + Sync),
+    on_result: &(dyn Fn(usize, &CaseResult) + Sync),
     cancel: &AtomicBool,
-) -> Result<Vec<CaseResult>, StudyError> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        builder = builder.num_threads(n.max(1));
-    }
-    let pool = builder.build().expect("a thread pool can be built");
+) -> Result<StudyRun, StudyError> {
     // Low target speeds mean long cycles: start those first.
     let mut order: Vec<usize> = (0..cases.len()).collect();
     order.sort_by(|&a, &b| {
@@ -295,29 +306,32 @@ pub fn run(
             .speed_kmh
             .total_cmp(&cases[b].scenario.cycle.speed_kmh)
     });
-    let done = AtomicUsize::new(0);
-    let total = cases.len();
-    let results: Vec<(usize, Result<CaseResult, SimError>)> = pool.install(|| {
-        order
-            .par_iter()
-            .map(|&i| {
-                let r = run_case(&cases[i], cancel);
-                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                progress(StudyProgress { done: n, total });
-                (i, r)
-            })
-            .collect()
-    });
-    let mut out: Vec<Option<CaseResult>> = vec![None; total];
-    for (i, r) in results {
-        match r {
-            Ok(r) => out[i] = Some(r),
-            Err(SimError::Cancelled) => return Err(StudyError::Cancelled),
-            Err(SimError::Invalid(e)) => return Err(StudyError::Invalid(e)),
-        }
+    let invalid: Mutex<Option<ScenarioError>> = Mutex::new(None);
+    let finished: Vec<CaseResult> = order
+        .par_iter()
+        .filter_map(|&i| {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
+            match run_case(&cases[i], cancel) {
+                Ok(mut r) => {
+                    r.case_index = i;
+                    on_result(i, &r);
+                    Some(r)
+                }
+                Err(SimError::Cancelled) => None,
+                Err(SimError::Invalid(e)) => {
+                    invalid.lock().expect("not poisoned").get_or_insert(e);
+                    None
+                }
+            }
+        })
+        .collect();
+    if let Some(e) = invalid.into_inner().expect("not poisoned") {
+        return Err(StudyError::Invalid(e));
     }
-    Ok(out
-        .into_iter()
-        .map(|r| r.expect("every case ran"))
-        .collect())
+    let mut results = finished;
+    results.sort_by_key(|r| r.case_index);
+    let cancelled = results.len() < cases.len();
+    Ok(StudyRun { results, cancelled })
 }

@@ -1,15 +1,15 @@
-//! The paper's study and its published figures (`tests/data/paper_results.toml`, from
+//! The paper's study and its published figures (`paper_results.toml` beside this file, from
 //! VALIDATION.md), and the side-by-side comparison of a study's results with them.
 
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::report::{self, depth_of, factor_trend, find, wh_per_km};
+use super::report::{self, Factor, depth_of, factor_trend, find, wh_per_km};
 use super::{CaseResult, Grid, StudySpec};
 use crate::sim::calibrate::GainChoice;
 
-const PAPER_RESULTS: &str = include_str!("../../tests/data/paper_results.toml");
+const PAPER_RESULTS: &str = include_str!("paper_results.toml");
 
 #[derive(Debug, Clone, Deserialize)]
 pub struct PaperResults {
@@ -18,6 +18,7 @@ pub struct PaperResults {
     pub grid: PaperGrid,
     pub failures: Vec<FailureBlock>,
     pub known_differences: Vec<KnownDifference>,
+    pub accepted_differences: Vec<AcceptedDifference>,
     pub depth_trends: Vec<DepthTrend>,
     pub speed_trends: Vec<SpeedTrend>,
     pub case_trends: Vec<CaseTrend>,
@@ -59,6 +60,36 @@ pub struct KnownDifference {
     pub depth_m: f64,
     pub speed_kmh: f64,
     pub why: String,
+}
+
+/// A published figure tilth is known not to reproduce within the tolerance, with the reason and
+/// the bound tilth's value must stay within: a drift beyond it, or a sign flip, is a miss.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AcceptedDifference {
+    /// The comparison row's statement.
+    pub statement: String,
+    pub why: String,
+    /// Bounds on tilth's value of the row (`tilth_value`), in the row's unit.
+    #[serde(default)]
+    pub tilth_min: Option<f64>,
+    #[serde(default)]
+    pub tilth_max: Option<f64>,
+    /// For a qualitative row: the exact answer accepted.
+    #[serde(default)]
+    pub tilth: Option<String>,
+}
+
+impl AcceptedDifference {
+    fn admits(&self, row: &ComparisonRow) -> bool {
+        let numeric = self.tilth_min.is_some() || self.tilth_max.is_some();
+        let in_bounds = row.tilth_value.is_some_and(|v| {
+            self.tilth_min.is_none_or(|lo| v >= lo) && self.tilth_max.is_none_or(|hi| v <= hi)
+        });
+        (!numeric || in_bounds)
+            && self.tilth.as_ref().is_none_or(|t| *t == row.tilth)
+            && (numeric || self.tilth.is_some())
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -201,12 +232,12 @@ pub fn matrix_differences(p: &PaperResults, results: &[CaseResult]) -> Vec<CellD
         .iter()
         .filter_map(|c| {
             let depth = depth_of(c);
-            let published = published_success(p, &c.robot, &c.soil, depth, c.speed_kmh);
+            let published = published_success(p, &c.robot, &c.soil, depth, c.target_speed_kmh);
             (published != c.outcome.success).then(|| CellDifference {
                 robot: c.robot.clone(),
                 soil: c.soil.clone(),
                 depth_m: depth,
-                speed_kmh: c.speed_kmh,
+                speed_kmh: c.target_speed_kmh,
                 published_success: published,
                 tilth_success: c.outcome.success,
                 known: p
@@ -216,12 +247,24 @@ pub fn matrix_differences(p: &PaperResults, results: &[CaseResult]) -> Vec<CellD
                         k.robot == c.robot
                             && k.soil == c.soil
                             && (k.depth_m - depth).abs() < 1e-6
-                            && (k.speed_kmh - c.speed_kmh).abs() < 1e-6
+                            && (k.speed_kmh - c.target_speed_kmh).abs() < 1e-6
                     })
                     .map(|k| k.why.clone()),
             })
         })
         .collect()
+}
+
+/// How a published figure compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// Within VALIDATION.md's tolerance.
+    WithinTolerance,
+    /// Outside the tolerance, but a known difference within its accepted bound.
+    AcceptedDifference,
+    /// Outside the tolerance and not an accepted difference (or beyond its bound): a defect.
+    Miss,
 }
 
 /// One published figure beside tilth's.
@@ -230,12 +273,18 @@ pub struct ComparisonRow {
     pub statement: String,
     pub published: String,
     pub tilth: String,
+    /// tilth's number, when the row has one: a change [%], a consumption [Wh/km], a duration
+    /// difference [s], an energy [Wh] or a count of cases.
+    pub tilth_value: Option<f64>,
     /// tilth − published, in the unit of `difference_unit`.
     pub difference: Option<f64>,
     pub difference_unit: String,
     /// Within VALIDATION.md's tolerance (trends: ±3 percentage points and the right sign;
     /// absolute Wh/km: ±8 %; qualitative statements: holds).
     pub within_tolerance: bool,
+    /// The accepted difference of this row, if the file lists one.
+    pub accepted: Option<AcceptedDifference>,
+    pub verdict: Verdict,
 }
 
 fn pct(a: f64, b: f64) -> f64 {
@@ -248,6 +297,9 @@ fn trend_row(statement: String, published: f64, tilth: Option<f64>, tol: f64) ->
         statement,
         published: format!("{published:+.1} %"),
         tilth: tilth.map_or("–".into(), |t| format!("{t:+.1} %")),
+        tilth_value: tilth,
+        accepted: None,
+        verdict: Verdict::Miss,
         difference,
         difference_unit: "percentage points".into(),
         // VALIDATION.md: within the tolerance and with the right sign.
@@ -267,6 +319,9 @@ fn absolute_row(
         statement,
         published: format!("{published:.0} Wh/km"),
         tilth: tilth.map_or("–".into(), |t| format!("{t:.0} Wh/km")),
+        tilth_value: tilth,
+        accepted: None,
+        verdict: Verdict::Miss,
         difference,
         difference_unit: "%".into(),
         within_tolerance: difference.is_some_and(|d| d.abs() <= tol_percent),
@@ -278,14 +333,36 @@ fn claim_row(statement: String, published: &str, tilth: String, holds: bool) -> 
         statement,
         published: published.into(),
         tilth,
+        tilth_value: None,
+        accepted: None,
+        verdict: Verdict::Miss,
         difference: None,
         difference_unit: String::new(),
         within_tolerance: holds,
     }
 }
 
-/// Every figure of VALIDATION.md beside tilth's value.
+/// Every figure of VALIDATION.md beside tilth's value, with its verdict.
 pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
+    let mut rows = figures(p, results);
+    for row in &mut rows {
+        row.accepted = p
+            .accepted_differences
+            .iter()
+            .find(|a| a.statement == row.statement)
+            .cloned();
+        row.verdict = if row.within_tolerance {
+            Verdict::WithinTolerance
+        } else if row.accepted.as_ref().is_some_and(|a| a.admits(row)) {
+            Verdict::AcceptedDifference
+        } else {
+            Verdict::Miss
+        };
+    }
+    rows
+}
+
+fn figures(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
     let tt = p.tolerance.trend_percentage_points;
     let ta = p.tolerance.absolute_wh_per_km_percent;
     let soil_word = |s: &str| s.trim_end_matches("-loam").to_owned();
@@ -305,7 +382,7 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
         unexplained == 0,
     ));
     for t in &p.depth_trends {
-        let x = factor_trend(results, "depth", Some(&t.soil), t.from_m, t.to_m);
+        let x = factor_trend(results, Factor::DepthM, Some(&t.soil), t.from_m, t.to_m);
         rows.push(trend_row(
             format!(
                 "depth {:.0} → {:.0} cm, {}",
@@ -314,12 +391,18 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
                 soil_word(&t.soil)
             ),
             t.percent,
-            x.percent,
+            x.change_percent,
             tt,
         ));
     }
     for t in &p.speed_trends {
-        let x = factor_trend(results, "speed", Some(&t.soil), t.from_kmh, t.to_kmh);
+        let x = factor_trend(
+            results,
+            Factor::SpeedKmh,
+            Some(&t.soil),
+            t.from_kmh,
+            t.to_kmh,
+        );
         rows.push(trend_row(
             format!(
                 "speed {} → {} km/h, {}",
@@ -328,7 +411,7 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
                 soil_word(&t.soil)
             ),
             t.percent,
-            x.percent,
+            x.change_percent,
             tt,
         ));
     }
@@ -374,9 +457,9 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
             .iter()
             .find(|b| b.robot == s.robot && b.soil == s.soil)
             .map(|b| match s.stat.as_str() {
-                "min" => b.min,
-                "max" => b.max,
-                _ => b.mean,
+                "min" => b.min_wh_per_km,
+                "max" => b.max_wh_per_km,
+                _ => b.mean_wh_per_km,
             });
         rows.push(absolute_row(
             format!("{} Wh/km, {}, {}", s.stat, s.robot, soil_word(&s.soil)),
@@ -413,7 +496,7 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
         let spread: Vec<(String, f64)> = stats
             .iter()
             .filter(|b| &b.soil == soil && b.cases >= 6)
-            .map(|b| (b.robot.clone(), b.max - b.min))
+            .map(|b| (b.robot.clone(), b.max_wh_per_km - b.min_wh_per_km))
             .collect();
         if let Some((lowest, _)) = spread.iter().min_by(|a, b| a.1.total_cmp(&b.1)) {
             rows.push(claim_row(
@@ -428,7 +511,7 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
         stats
             .iter()
             .find(|b| b.robot == robot && b.soil == soil)
-            .map(|b| b.max - b.min)
+            .map(|b| b.max_wh_per_km - b.min_wh_per_km)
     };
     if let (Some(a), Some(b)) = (spread("RWD2", "sandy-loam"), spread("RWD1", "sandy-loam")) {
         rows.push(claim_row(
@@ -439,16 +522,18 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
         ));
     }
 
-    // Regenerative braking.
-    let regen: Vec<&CaseResult> = results
-        .iter()
-        .filter(|c| c.outcome.regenerated_wh > 1e-4)
-        .collect();
+    // Regenerative braking (of the successful cases: a failed one has no energy metrics).
+    let regenerated = |c: &CaseResult| {
+        c.outcome
+            .main_cycle
+            .map_or(0.0, |m| m.regenerated_energy_wh)
+    };
+    let regen: Vec<&CaseResult> = results.iter().filter(|c| regenerated(c) > 1e-4).collect();
     let only_there = regen.iter().all(|c| {
         c.soil == p.regeneration.only_soil
             && (depth_of(c) - p.regeneration.only_depth_m).abs() < 1e-6
     });
-    rows.push(claim_row(
+    let mut row = claim_row(
         format!(
             "regenerative braking only on {} at {:.0} cm",
             soil_word(&p.regeneration.only_soil),
@@ -457,14 +542,14 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
         "yes",
         format!("{} case(s) regenerate", regen.len()),
         only_there,
-    ));
-    let max_regen = results.iter().max_by(|a, b| {
-        a.outcome
-            .regenerated_wh
-            .total_cmp(&b.outcome.regenerated_wh)
-    });
+    );
+    row.tilth_value = Some(regen.len() as f64);
+    rows.push(row);
+    let max_regen = results
+        .iter()
+        .max_by(|a, b| regenerated(a).total_cmp(&regenerated(b)));
     if let Some(c) = max_regen {
-        rows.push(claim_row(
+        let mut row = claim_row(
             "largest regenerated energy".into(),
             &format!(
                 "{:.3} Wh ({}, {} km/h)",
@@ -472,14 +557,16 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
             ),
             format!(
                 "{:.3} Wh ({}, {}, {:.0} cm, {} km/h)",
-                c.outcome.regenerated_wh,
+                regenerated(c),
                 c.robot,
                 soil_word(&c.soil),
                 100.0 * depth_of(c),
-                c.speed_kmh
+                c.target_speed_kmh
             ),
             c.robot == p.regeneration.max_robot,
-        ));
+        );
+        row.tilth_value = Some(regenerated(c));
+        rows.push(row);
     }
 
     // Light workloads: RWD up to 3.5 % below AWD.
@@ -488,8 +575,8 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
         c.robot.starts_with("RWD") && (depth_of(c) - p.light_workload.depth_m).abs() < 1e-6
     }) {
         if let (Some(r), Some(a)) = (
-            c.outcome.wh_per_km.filter(|_| c.outcome.success),
-            wh_per_km(results, "AWD", &c.soil, depth_of(c), c.speed_kmh),
+            c.outcome.energy_consumption_wh_per_km(),
+            wh_per_km(results, "AWD", &c.soil, depth_of(c), c.target_speed_kmh),
         ) {
             let advantage = -pct(a, r);
             best = Some(best.map_or(advantage, |b: f64| b.max(advantage)));
@@ -509,26 +596,23 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
     for robot in &p.grid.robots {
         let lowest = results
             .iter()
-            .filter(|c| &c.robot == robot && c.outcome.success)
-            .min_by(|a, b| {
-                a.outcome
-                    .wh_per_km
-                    .unwrap_or(f64::INFINITY)
-                    .total_cmp(&b.outcome.wh_per_km.unwrap_or(f64::INFINITY))
-            });
+            .filter_map(|c| Some((c, c.outcome.energy_consumption_wh_per_km()?)))
+            .filter(|(c, _)| &c.robot == robot)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(c, _)| c);
         if let Some(c) = lowest {
             let holds = (depth_of(c) - p.lowest.depth_m).abs() < 1e-6
                 && p.lowest
                     .speeds_kmh
                     .iter()
-                    .any(|&v| (v - c.speed_kmh).abs() < 1e-6);
+                    .any(|&v| (v - c.target_speed_kmh).abs() < 1e-6);
             rows.push(claim_row(
                 format!("lowest Wh/km of {robot}"),
                 "5 cm, 6 or 8 km/h",
                 format!(
                     "{:.0} cm, {} km/h, {}",
                     100.0 * depth_of(c),
-                    c.speed_kmh,
+                    c.target_speed_kmh,
                     soil_word(&c.soil)
                 ),
                 holds,
@@ -560,7 +644,7 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
         .iter()
         .filter_map(|r| {
             case(r)
-                .and_then(|c| c.outcome.wh_per_km)
+                .and_then(|c| c.outcome.energy_consumption_wh_per_km())
                 .map(|w| (r.clone(), w))
         })
         .min_by(|a, b| a.1.total_cmp(&b.1));
@@ -572,11 +656,8 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
             robot == l.lowest,
         ));
     }
-    let tires = |robot: &str| {
-        case(robot)
-            .and_then(|c| c.outcome.losses_wh_per_km)
-            .map(|x| x.robot_tires)
-    };
+    let cycle = |robot: &str| case(robot).and_then(|c| c.outcome.main_cycle);
+    let tires = |robot: &str| cycle(robot).map(|x| x.losses_per_km.robot_tires_wh_per_km);
     let change = |a: Option<f64>, b: Option<f64>| match (a, b) {
         (Some(a), Some(b)) => Some(pct(a, b)),
         _ => None,
@@ -593,7 +674,7 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
         change(tires("FWD2"), tires("FWD1")),
         tt,
     ));
-    let duration = |robot: &str| case(robot).and_then(|c| c.outcome.cycle_duration_s);
+    let duration = |robot: &str| cycle(robot).map(|c| c.duration_s);
     let dd = match (duration("RWD1"), duration("FWD1")) {
         (Some(a), Some(b)) => Some(b - a),
         _ => None,
@@ -602,16 +683,15 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
         statement: format!("FWD1 vs RWD1 cycle duration, {label}"),
         published: format!("{:+.1} s", l.fwd1_vs_rwd1_cycle_duration_s),
         tilth: dd.map_or("–".into(), |d| format!("{d:+.1} s")),
+        tilth_value: dd,
+        accepted: None,
+        verdict: Verdict::Miss,
         difference: dd.map(|d| d - l.fwd1_vs_rwd1_cycle_duration_s),
         difference_unit: "s".into(),
         within_tolerance: dd
             .is_some_and(|d| d > 0.0 && (d - l.fwd1_vs_rwd1_cycle_duration_s).abs() <= 2.0),
     });
-    let aux = |robot: &str| {
-        case(robot).and_then(|c| {
-            Some(c.outcome.losses_wh_per_km?.auxiliary * c.outcome.main_cycle_distance_m? / 1000.0)
-        })
-    };
+    let aux = |robot: &str| cycle(robot).map(|c| c.losses.auxiliary_wh);
     rows.push(trend_row(
         format!("FWD1 vs RWD1 auxiliary energy, {label}"),
         l.fwd1_vs_rwd1_auxiliary_percent,
@@ -619,13 +699,15 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
         tt,
     ));
     let driven_force = |robot: &str, front: bool| {
-        case(robot).and_then(|c| c.outcome.constant_speed).map(|k| {
-            if front {
-                k.front_axle_force_x_n
-            } else {
-                k.rear_axle_force_x_n
-            }
-        })
+        case(robot)
+            .and_then(|c| c.outcome.constant_speed.as_ref())
+            .map(|k| {
+                if front {
+                    k.front_axle_longitudinal_force_n
+                } else {
+                    k.rear_axle_longitudinal_force_n
+                }
+            })
     };
     rows.push(trend_row(
         format!("FWD1 front vs RWD1 rear axle force at constant speed, {label}"),
@@ -634,13 +716,15 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
         2.0 * tt,
     ));
     let power = |robot: &str, front: bool| {
-        case(robot).and_then(|c| c.outcome.constant_speed).map(|k| {
-            if front {
-                k.motor_power_front_kw
-            } else {
-                k.motor_power_rear_kw
-            }
-        })
+        case(robot)
+            .and_then(|c| c.outcome.constant_speed.as_ref())
+            .map(|k| {
+                if front {
+                    k.front_motor_power_w
+                } else {
+                    k.rear_motor_power_w
+                }
+            })
     };
     rows.push(trend_row(
         format!("FWD1 vs RWD1 motor power at constant speed, {label}"),
@@ -649,19 +733,7 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
         tt,
     ));
     for (robot, share) in &l.robot_tire_share_percent {
-        let tilth = case(robot)
-            .and_then(|c| c.outcome.losses_wh_per_km)
-            .map(|x| {
-                let all = x.robot_tires
-                    + x.harrow_tires
-                    + x.tines
-                    + x.motor
-                    + x.drivetrain
-                    + x.brakes
-                    + x.battery
-                    + x.auxiliary;
-                100.0 * x.robot_tires / all
-            });
+        let tilth = cycle(robot).map(|c| 100.0 * c.losses.robot_tires_wh / c.losses.total_wh());
         let mut row = trend_row(
             format!("{robot} robot-tire share of all losses, {label}"),
             *share,
@@ -696,7 +768,11 @@ pub fn comparison_markdown(rows: &[ComparisonRow]) -> String {
             r.published,
             r.tilth,
             diff,
-            if r.within_tolerance { "yes" } else { "**no**" }
+            match r.verdict {
+                Verdict::WithinTolerance => "yes",
+                Verdict::AcceptedDifference => "accepted difference",
+                Verdict::Miss => "**no**",
+            }
         ));
     }
     s

@@ -1,17 +1,26 @@
 //! What a set of case results shows together: success matrices, Wh/km statistics, trends and
-//! ranges.
+//! ranges, assembled with the paper comparison into one [`StudyReport`].
 
 use serde::{Deserialize, Serialize};
 
 use super::CaseResult;
+use super::paper::{self, CellDifference, ComparisonRow};
 use crate::sim::FailureReason;
+
+/// Energy consumption [Wh/km] of a successful case.
+fn consumption(c: &CaseResult) -> Option<f64> {
+    c.outcome.energy_consumption_wh_per_km()
+}
 
 /// One cell of a success matrix.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Cell {
     pub success: bool,
-    pub wh_per_km: Option<f64>,
+    /// Why the case failed; `null` for a success.
     pub failure_reason: Option<FailureReason>,
+    /// Energy consumption [Wh/km] of a successful case; `null` for a failed one.
+    pub energy_consumption_wh_per_km: Option<f64>,
+    /// The gain the case ran with (its lowest succeeding gain when searched), dimensionless.
     pub p_gain: f64,
 }
 
@@ -20,37 +29,52 @@ pub struct Cell {
 pub struct Matrix {
     pub robot: String,
     pub soil: String,
+    /// Row labels: target depths (else set depths) [m].
     pub depths_m: Vec<f64>,
+    /// Column labels: target speeds [km/h].
     pub speeds_kmh: Vec<f64>,
     /// `cells[row][column]`; `None` where the study has no such case.
     pub cells: Vec<Vec<Option<Cell>>>,
 }
 
-/// Box-plot statistics of Wh/km over the successful cases of one robot on one soil.
+/// Box-plot statistics of the energy consumption [Wh/km] over the successful cases of one robot
+/// on one soil. Quartiles by linear interpolation between order statistics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BoxStats {
     pub robot: String,
     pub soil: String,
+    /// Successful cases the statistics are over.
     pub cases: usize,
-    pub min: f64,
-    /// Quartiles by linear interpolation between order statistics.
-    pub q1: f64,
-    pub median: f64,
-    pub q3: f64,
-    pub mean: f64,
-    pub max: f64,
+    pub min_wh_per_km: f64,
+    pub q1_wh_per_km: f64,
+    pub median_wh_per_km: f64,
+    pub q3_wh_per_km: f64,
+    pub mean_wh_per_km: f64,
+    pub max_wh_per_km: f64,
+}
+
+/// A factor of a study grid, named with the unit of its values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Factor {
+    /// Tine depth [m].
+    DepthM,
+    /// Target speed [km/h].
+    SpeedKmh,
 }
 
 /// An average change of Wh/km between two values of one factor, over the pairs of cases that
 /// differ only in that factor and both succeed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Trend {
-    pub factor: String,
+    pub factor: Factor,
     /// Soil the average is over (`None`: both soils).
     pub soil: Option<String>,
+    /// The factor's values, in its unit ([m] for depth, [km/h] for speed).
     pub from: f64,
     pub to: f64,
-    pub percent: Option<f64>,
+    /// Mean of 100·(to − from)/from over the pairs [%]; `null` without a pair.
+    pub change_percent: Option<f64>,
     pub pairs: usize,
 }
 
@@ -60,7 +84,8 @@ pub struct Trend {
 pub struct SoilTrend {
     pub from: String,
     pub to: String,
-    pub percent: Option<f64>,
+    /// [%]; `null` without a pair.
+    pub change_percent: Option<f64>,
     pub pairs: usize,
 }
 
@@ -71,11 +96,11 @@ pub fn soil_trends(results: &[CaseResult]) -> Vec<SoilTrend> {
         .iter()
         .skip(1)
         .map(|to| {
-            let (percent, pairs) = soil_trend(results, &soils[0], to);
+            let (change_percent, pairs) = soil_trend(results, &soils[0], to);
             SoilTrend {
                 from: soils[0].clone(),
                 to: to.clone(),
-                percent,
+                change_percent,
                 pairs,
             }
         })
@@ -86,10 +111,10 @@ pub fn soil_trends(results: &[CaseResult]) -> Vec<SoilTrend> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Range {
     pub soil: String,
-    pub kwh_per_ha_min: f64,
-    pub kwh_per_ha_max: f64,
-    pub ha_per_charge_min: f64,
-    pub ha_per_charge_max: f64,
+    pub energy_consumption_min_kwh_per_ha: f64,
+    pub energy_consumption_max_kwh_per_ha: f64,
+    pub area_per_charge_min_ha: f64,
+    pub area_per_charge_max_ha: f64,
 }
 
 /// The depth a case stands for in the matrices: its target depth, else its set depth.
@@ -125,9 +150,7 @@ pub fn wh_per_km(
     depth: f64,
     speed: f64,
 ) -> Option<f64> {
-    find(results, robot, soil, depth, speed)
-        .filter(|c| c.outcome.success)
-        .and_then(|c| c.outcome.wh_per_km)
+    find(results, robot, soil, depth, speed).and_then(consumption)
 }
 
 pub fn find<'a>(
@@ -138,13 +161,16 @@ pub fn find<'a>(
     speed: f64,
 ) -> Option<&'a CaseResult> {
     results.iter().find(|c| {
-        c.robot == robot && c.soil == soil && same(depth_of(c), depth) && same(c.speed_kmh, speed)
+        c.robot == robot
+            && c.soil == soil
+            && same(depth_of(c), depth)
+            && same(c.target_speed_kmh, speed)
     })
 }
 
 pub fn matrices(results: &[CaseResult]) -> Vec<Matrix> {
     let depths = unique_sorted(results.iter().map(depth_of).collect());
-    let speeds = unique_sorted(results.iter().map(|c| c.speed_kmh).collect());
+    let speeds = unique_sorted(results.iter().map(|c| c.target_speed_kmh).collect());
     let mut out = Vec::new();
     for robot in unique_names(results.iter().map(|c| c.robot.as_str())) {
         for soil in unique_names(results.iter().map(|c| c.soil.as_str())) {
@@ -156,8 +182,8 @@ pub fn matrices(results: &[CaseResult]) -> Vec<Matrix> {
                         .map(|&v| {
                             find(results, &robot, &soil, d, v).map(|c| Cell {
                                 success: c.outcome.success,
-                                wh_per_km: c.outcome.wh_per_km.filter(|_| c.outcome.success),
-                                failure_reason: c.outcome.failure_reason,
+                                failure_reason: c.outcome.failure_reason(),
+                                energy_consumption_wh_per_km: consumption(c),
                                 p_gain: c.outcome.p_gain,
                             })
                         })
@@ -190,8 +216,8 @@ pub fn statistics(results: &[CaseResult]) -> Vec<BoxStats> {
         for soil in unique_names(results.iter().map(|c| c.soil.as_str())) {
             let mut v: Vec<f64> = results
                 .iter()
-                .filter(|c| c.robot == robot && c.soil == soil && c.outcome.success)
-                .filter_map(|c| c.outcome.wh_per_km)
+                .filter(|c| c.robot == robot && c.soil == soil)
+                .filter_map(consumption)
                 .collect();
             if v.is_empty() {
                 continue;
@@ -201,12 +227,12 @@ pub fn statistics(results: &[CaseResult]) -> Vec<BoxStats> {
                 robot: robot.clone(),
                 soil: soil.clone(),
                 cases: v.len(),
-                min: v[0],
-                q1: quantile(&v, 0.25),
-                median: quantile(&v, 0.5),
-                q3: quantile(&v, 0.75),
-                mean: v.iter().sum::<f64>() / v.len() as f64,
-                max: v[v.len() - 1],
+                min_wh_per_km: v[0],
+                q1_wh_per_km: quantile(&v, 0.25),
+                median_wh_per_km: quantile(&v, 0.5),
+                q3_wh_per_km: quantile(&v, 0.75),
+                mean_wh_per_km: v.iter().sum::<f64>() / v.len() as f64,
+                max_wh_per_km: v[v.len() - 1],
             });
         }
     }
@@ -222,10 +248,10 @@ fn mean_change(pairs: impl Iterator<Item = (Option<f64>, Option<f64>)>) -> (Opti
     ((n > 0).then(|| changes.iter().sum::<f64>() / n as f64), n)
 }
 
-/// Average change of Wh/km from `from` to `to` of one factor ("depth" or "speed") on a soil.
+/// Average change of Wh/km from `from` to `to` of one factor on a soil.
 pub fn factor_trend(
     results: &[CaseResult],
-    factor: &str,
+    factor: Factor,
     soil: Option<&str>,
     from: f64,
     to: f64,
@@ -236,12 +262,12 @@ pub fn factor_trend(
         None => unique_names(results.iter().map(|c| c.soil.as_str())),
     };
     let depths = unique_sorted(results.iter().map(depth_of).collect());
-    let speeds = unique_sorted(results.iter().map(|c| c.speed_kmh).collect());
+    let speeds = unique_sorted(results.iter().map(|c| c.target_speed_kmh).collect());
     let mut pairs = Vec::new();
     for r in &robots {
         for s in &soils {
             match factor {
-                "depth" => {
+                Factor::DepthM => {
                     for &v in &speeds {
                         pairs.push((
                             wh_per_km(results, r, s, from, v),
@@ -249,7 +275,7 @@ pub fn factor_trend(
                         ));
                     }
                 }
-                _ => {
+                Factor::SpeedKmh => {
                     for &d in &depths {
                         pairs.push((
                             wh_per_km(results, r, s, d, from),
@@ -260,13 +286,13 @@ pub fn factor_trend(
             }
         }
     }
-    let (percent, n) = mean_change(pairs.into_iter());
+    let (change_percent, n) = mean_change(pairs.into_iter());
     Trend {
-        factor: factor.to_owned(),
+        factor,
         soil: soil.map(str::to_owned),
         from,
         to,
-        percent,
+        change_percent,
         pairs: n,
     }
 }
@@ -275,8 +301,8 @@ pub fn factor_trend(
 pub fn soil_trend(results: &[CaseResult], from: &str, to: &str) -> (Option<f64>, usize) {
     let pairs = results.iter().filter(|c| c.soil == from).map(|c| {
         (
-            c.outcome.wh_per_km.filter(|_| c.outcome.success),
-            wh_per_km(results, &c.robot, to, depth_of(c), c.speed_kmh),
+            consumption(c),
+            wh_per_km(results, &c.robot, to, depth_of(c), c.target_speed_kmh),
         )
     });
     mean_change(pairs)
@@ -285,15 +311,21 @@ pub fn soil_trend(results: &[CaseResult], from: &str, to: &str) -> (Option<f64>,
 /// The depth trends from the shallowest depth, the speed trends from the slowest speed, per soil.
 pub fn trends(results: &[CaseResult]) -> Vec<Trend> {
     let depths = unique_sorted(results.iter().map(depth_of).collect());
-    let speeds = unique_sorted(results.iter().map(|c| c.speed_kmh).collect());
+    let speeds = unique_sorted(results.iter().map(|c| c.target_speed_kmh).collect());
     let soils = unique_names(results.iter().map(|c| c.soil.as_str()));
     let mut out = Vec::new();
     for s in &soils {
         for &d in depths.iter().skip(1) {
-            out.push(factor_trend(results, "depth", Some(s), depths[0], d));
+            out.push(factor_trend(results, Factor::DepthM, Some(s), depths[0], d));
         }
         for &v in speeds.iter().skip(1) {
-            out.push(factor_trend(results, "speed", Some(s), speeds[0], v));
+            out.push(factor_trend(
+                results,
+                Factor::SpeedKmh,
+                Some(s),
+                speeds[0],
+                v,
+            ));
         }
     }
     out
@@ -302,15 +334,16 @@ pub fn trends(results: &[CaseResult]) -> Vec<Trend> {
 pub fn ranges(results: &[CaseResult]) -> Vec<Range> {
     let mut out = Vec::new();
     for soil in unique_names(results.iter().map(|c| c.soil.as_str())) {
-        let ok: Vec<&CaseResult> = results
+        let cycles: Vec<_> = results
             .iter()
-            .filter(|c| c.soil == soil && c.outcome.success)
+            .filter(|c| c.soil == soil)
+            .filter_map(|c| c.outcome.main_cycle)
             .collect();
-        let values = |f: &dyn Fn(&CaseResult) -> Option<f64>| -> Vec<f64> {
-            ok.iter().filter_map(|c| f(c)).collect()
-        };
-        let per_ha = values(&|c| c.outcome.kwh_per_ha);
-        let per_charge = values(&|c| c.outcome.ha_per_charge);
+        let per_ha: Vec<f64> = cycles
+            .iter()
+            .map(|c| c.energy_consumption_kwh_per_ha)
+            .collect();
+        let per_charge: Vec<f64> = cycles.iter().map(|c| c.area_per_charge_ha).collect();
         if per_ha.is_empty() {
             continue;
         }
@@ -318,10 +351,10 @@ pub fn ranges(results: &[CaseResult]) -> Vec<Range> {
         let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         out.push(Range {
             soil,
-            kwh_per_ha_min: min(&per_ha),
-            kwh_per_ha_max: max(&per_ha),
-            ha_per_charge_min: min(&per_charge),
-            ha_per_charge_max: max(&per_charge),
+            energy_consumption_min_kwh_per_ha: min(&per_ha),
+            energy_consumption_max_kwh_per_ha: max(&per_ha),
+            area_per_charge_min_ha: min(&per_charge),
+            area_per_charge_max_ha: max(&per_charge),
         });
     }
     out
@@ -358,9 +391,10 @@ pub fn matrices_markdown(ms: &[Matrix]) -> String {
             s.push_str(&format!("| {:.0} cm |", 100.0 * d));
             for cell in row {
                 match cell {
-                    Some(c) if c.success => {
-                        s.push_str(&format!(" {:.0} |", c.wh_per_km.unwrap_or(f64::NAN)))
-                    }
+                    Some(Cell {
+                        energy_consumption_wh_per_km: Some(w),
+                        ..
+                    }) => s.push_str(&format!(" {w:.0} |")),
                     Some(c) => s.push_str(&format!(" ✗ {} |", reason_word(c.failure_reason))),
                     None => s.push_str(" – |"),
                 }
@@ -378,7 +412,15 @@ pub fn statistics_markdown(st: &[BoxStats]) -> String {
     for b in st {
         s.push_str(&format!(
             "| {} | {} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |\n",
-            b.robot, b.soil, b.cases, b.min, b.q1, b.median, b.q3, b.mean, b.max
+            b.robot,
+            b.soil,
+            b.cases,
+            b.min_wh_per_km,
+            b.q1_wh_per_km,
+            b.median_wh_per_km,
+            b.q3_wh_per_km,
+            b.mean_wh_per_km,
+            b.max_wh_per_km
         ));
     }
     s
@@ -390,7 +432,7 @@ pub fn trends_markdown(t: &[Trend]) -> String {
     );
     for x in t {
         let unit = |v: f64| {
-            if x.factor == "depth" {
+            if x.factor == Factor::DepthM {
                 format!("{:.0} cm", 100.0 * v)
             } else {
                 format!("{v} km/h")
@@ -398,11 +440,15 @@ pub fn trends_markdown(t: &[Trend]) -> String {
         };
         s.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} |\n",
-            x.factor,
+            match x.factor {
+                Factor::DepthM => "depth",
+                Factor::SpeedKmh => "speed",
+            },
             x.soil.as_deref().unwrap_or("both"),
             unit(x.from),
             unit(x.to),
-            x.percent.map_or("–".to_owned(), |p| format!("{p:+.1} %")),
+            x.change_percent
+                .map_or("–".to_owned(), |p| format!("{p:+.1} %")),
             x.pairs
         ));
     }
@@ -416,7 +462,8 @@ pub fn soil_trends_markdown(t: &[SoilTrend]) -> String {
             "\n{} against {}: {} average change over {} pairs.\n",
             x.to,
             x.from,
-            x.percent.map_or("–".to_owned(), |p| format!("{p:+.1} %")),
+            x.change_percent
+                .map_or("–".to_owned(), |p| format!("{p:+.1} %")),
             x.pairs
         ));
     }
@@ -428,10 +475,113 @@ pub fn ranges_markdown(r: &[Range]) -> String {
     for x in r {
         s.push_str(&format!(
             "| {} | {:.2} – {:.2} | {:.2} – {:.2} |\n",
-            x.soil, x.kwh_per_ha_min, x.kwh_per_ha_max, x.ha_per_charge_min, x.ha_per_charge_max
+            x.soil,
+            x.energy_consumption_min_kwh_per_ha,
+            x.energy_consumption_max_kwh_per_ha,
+            x.area_per_charge_min_ha,
+            x.area_per_charge_max_ha
         ));
     }
     s
+}
+
+/// A study's findings, assembled from its case results: what `tilth study` prints and what
+/// the job service serves for a study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyReport {
+    /// Cases the report is over.
+    pub cases: usize,
+    /// Successful cases.
+    pub successes: usize,
+    /// Simulated time of all cases, calibration included [s].
+    pub simulated_s: f64,
+    pub matrices: Vec<Matrix>,
+    pub statistics: Vec<BoxStats>,
+    pub trends: Vec<Trend>,
+    pub soil_trends: Vec<SoilTrend>,
+    pub ranges: Vec<Range>,
+    /// The comparison with the paper's published figures, when asked for.
+    pub paper: Option<PaperComparison>,
+}
+
+/// A study beside the paper's published figures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PaperComparison {
+    pub source: String,
+    pub rows: Vec<ComparisonRow>,
+    /// The cells whose success differs from the paper's matrix.
+    pub matrix_differences: Vec<CellDifference>,
+}
+
+impl StudyReport {
+    /// Everything the results show together; `with_paper` adds the comparison with the
+    /// paper's published figures.
+    pub fn assemble(results: &[CaseResult], with_paper: bool) -> Self {
+        let paper = with_paper.then(|| {
+            let p = paper::published();
+            PaperComparison {
+                rows: paper::compare(&p, results),
+                matrix_differences: paper::matrix_differences(&p, results),
+                source: p.source,
+            }
+        });
+        StudyReport {
+            cases: results.len(),
+            successes: results.iter().filter(|c| c.outcome.success).count(),
+            simulated_s: results.iter().map(|c| c.effort.simulated_s).sum(),
+            matrices: matrices(results),
+            statistics: statistics(results),
+            trends: trends(results),
+            soil_trends: soil_trends(results),
+            ranges: ranges(results),
+            paper,
+        }
+    }
+
+    /// The report as Markdown sections (no title).
+    pub fn to_markdown(&self) -> String {
+        let mut md = String::new();
+        md.push_str(&format!(
+            "\n{} cases, {} successful; {:.0} simulated s in all (calibration included).\n",
+            self.cases, self.successes, self.simulated_s
+        ));
+        md.push_str("\n## Success matrices\n");
+        md.push_str(&matrices_markdown(&self.matrices));
+        md.push_str("\n## Wh/km over the successful cases\n");
+        md.push_str(&statistics_markdown(&self.statistics));
+        md.push_str("\n## Trends\n");
+        md.push_str(&trends_markdown(&self.trends));
+        md.push_str(&soil_trends_markdown(&self.soil_trends));
+        md.push_str("\n## kWh/ha and hectares per charge\n");
+        md.push_str(&ranges_markdown(&self.ranges));
+        if let Some(p) = &self.paper {
+            md.push_str(&format!(
+                "\n## Comparison with the paper\n\nSource: {}.\n",
+                p.source
+            ));
+            md.push_str(&paper::comparison_markdown(&p.rows));
+            md.push_str("\nCells whose success differs from the paper's matrix:\n\n");
+            if p.matrix_differences.is_empty() {
+                md.push_str("none\n");
+            }
+            let word = |ok: bool| if ok { "success" } else { "failure" };
+            for c in &p.matrix_differences {
+                md.push_str(&format!(
+                    "- {} on {}, {:.0} cm, {} km/h: paper {}, tilth {}{}\n",
+                    c.robot,
+                    c.soil,
+                    100.0 * c.depth_m,
+                    c.speed_kmh,
+                    word(c.published_success),
+                    word(c.tilth_success),
+                    c.known
+                        .as_ref()
+                        .map_or(String::new(), |k| format!(" — known difference: {k}"))
+                ));
+            }
+        }
+        md
+    }
 }
 
 #[cfg(test)]
@@ -439,36 +589,45 @@ mod tests {
     use super::*;
     use crate::sim::Outcome;
     use crate::sim::calibrate::Effort;
+    use crate::sim::outcome::{Failure, MainCycle};
 
     fn case(robot: &str, soil: &str, depth: f64, speed: f64, wh: Option<f64>) -> CaseResult {
+        let main_cycle = wh.map(|w| MainCycle {
+            energy_consumption_wh_per_km: w,
+            energy_consumption_kwh_per_ha: w / 130.0,
+            area_per_charge_ha: 17.3 / (w / 130.0),
+            battery_energy_wh: w / 10.0,
+            distance_m: 100.0,
+            duration_s: 60.0,
+            regenerated_energy_wh: 0.0,
+            mechanical_energy_change_wh: 0.0,
+            energy_balance_residual: 0.0,
+            losses: Default::default(),
+            losses_per_km: Default::default(),
+        });
         CaseResult {
+            case_index: 0,
             robot: robot.into(),
             soil: soil.into(),
             target_depth_m: Some(depth),
-            speed_kmh: speed,
+            target_speed_kmh: speed,
             set_depth_m: depth - 0.03,
-            calibration: Effort::default(),
+            depth_calibration: None,
+            gain_search: None,
+            effort: Effort::default(),
             wall_time_s: 0.0,
             outcome: Outcome {
                 success: wh.is_some(),
-                failure_reason: wh.is_none().then_some(FailureReason::TractionLimited),
-                failure_detail: None,
-                wh_per_km: wh.or(Some(9999.0)),
-                kwh_per_ha: wh.map(|w| w / 130.0),
-                ha_per_charge: wh.map(|w| 17.3 / (w / 130.0)),
+                failure: wh.is_none().then(|| Failure {
+                    reason: FailureReason::TractionLimited,
+                    detail: String::new(),
+                }),
+                p_gain: 5.0,
+                main_cycle,
                 time_to_target_s: None,
-                cycle_duration_s: None,
-                main_cycle_energy_wh: None,
-                main_cycle_distance_m: None,
-                regenerated_wh: 0.0,
-                losses_wh_per_km: None,
-                mechanical_energy_change_wh: None,
-                energy_balance_residual: None,
                 peak_speed_kmh: None,
                 constant_speed: None,
                 simulated_time_s: 0.0,
-                p_gain: 5.0,
-                model_version: String::new(),
                 series: None,
             },
         }
@@ -494,24 +653,27 @@ mod tests {
             case("B", "s", 0.05, 4.0, Some(500.0)),
             case("B", "s", 0.10, 4.0, None), // failed: not a pair
         ];
-        let t = factor_trend(&r, "depth", Some("s"), 0.05, 0.10);
+        let t = factor_trend(&r, Factor::DepthM, Some("s"), 0.05, 0.10);
         assert_eq!(t.pairs, 2);
-        assert!((t.percent.unwrap() - 15.0).abs() < 1e-12);
-        let v = factor_trend(&r, "speed", Some("s"), 4.0, 8.0);
+        assert!((t.change_percent.unwrap() - 15.0).abs() < 1e-12);
+        let v = factor_trend(&r, Factor::SpeedKmh, Some("s"), 4.0, 8.0);
         // A at 5 cm: −20 %, A at 10 cm: −26.67 %; B has no 8 km/h case.
         assert_eq!(v.pairs, 2);
-        assert!((v.percent.unwrap() - (-20.0 - 80.0 / 3.0) / 2.0).abs() < 1e-9);
+        assert!((v.change_percent.unwrap() - (-20.0 - 80.0 / 3.0) / 2.0).abs() < 1e-9);
         let m = matrices(&r);
         let b = m.iter().find(|m| m.robot == "B").unwrap();
         assert!(!b.cells[1][0].as_ref().unwrap().success);
         assert_eq!(
-            b.cells[1][0].as_ref().unwrap().wh_per_km,
+            b.cells[1][0].as_ref().unwrap().energy_consumption_wh_per_km,
             None,
             "failed cells carry no Wh/km"
         );
         assert!(b.cells[0][1].is_none(), "B has no 8 km/h case");
         let st = statistics(&r);
         let a = st.iter().find(|s| s.robot == "A").unwrap();
-        assert_eq!((a.cases, a.min, a.max, a.mean), (4, 400.0, 600.0, 485.0));
+        assert_eq!(
+            (a.cases, a.min_wh_per_km, a.max_wh_per_km, a.mean_wh_per_km),
+            (4, 400.0, 600.0, 485.0)
+        );
     }
 }
