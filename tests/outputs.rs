@@ -300,6 +300,14 @@ fn progress_of_a_calibrated_run_only_moves_forward() {
         probe >= 3,
         "a depth probe, a settling and gain probes: {probe}"
     );
+    // The probes take a share of the bar, the final run the rest: neither is squeezed.
+    let at_full = reports[first_full].fraction;
+    let stages: Vec<(Stage, f64)> = reports
+        .windows(2)
+        .filter(|w| w[0].stage != w[1].stage)
+        .map(|w| (w[1].stage, w[1].fraction))
+        .collect();
+    assert!((0.2..0.9).contains(&at_full), "{at_full}: {stages:?}");
     // Within a run: the phases in cycle order, a report at least every 0.25 simulated s.
     let mut phases_seen = Vec::new();
     for w in reports.windows(2) {

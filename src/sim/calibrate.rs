@@ -389,6 +389,8 @@ struct Tracker<'a> {
     last: f64,
     /// Whether no run of the request can follow the current one.
     last_run: bool,
+    /// The last report passed on.
+    previous: Option<Progress>,
 }
 
 /// Weight of a probe and of a full run in the fraction (a full run simulates about three times
@@ -425,6 +427,7 @@ impl<'a> Tracker<'a> {
             share: 0.0,
             last: 0.0,
             last_run: false,
+            previous: None,
         }
     }
 
@@ -460,14 +463,9 @@ impl<'a> Tracker<'a> {
 
     /// The request is done: report 1 if the last run did not end on it.
     fn finish(&mut self) {
-        if self.last < 1.0 {
-            let _ = self.inner.progress(Progress {
-                stage: self.stage,
-                phase: run::Phase::MainCycle,
-                simulated_s: 0.0,
-                expected_s: 0.0,
-                fraction: 1.0,
-            });
+        if let (true, Some(p)) = (self.last < 1.0, self.previous) {
+            // The request is over: a cancellation now has nothing left to stop.
+            let _ = self.inner.progress(Progress { fraction: 1.0, ..p });
             self.last = 1.0;
         }
     }
@@ -485,10 +483,12 @@ impl Observer for Tracker<'_> {
                 .min(1.0)
         };
         self.last = fraction;
-        self.inner.progress(Progress {
+        let p = Progress {
             stage: self.stage,
             fraction,
             ..p
-        })
+        };
+        self.previous = Some(p);
+        self.inner.progress(p)
     }
 }

@@ -1,12 +1,12 @@
 //! Running a scenario: the step loop with stop conditions, progress and cancellation, and the
 //! metrics of MODEL §11.
 
+use serde::{Deserialize, Serialize};
+
 use super::control::CycleReference;
 use super::energy::{EnergyWindow, kwh_per_ha};
 use super::engine::{self, Discrete, State, StepError, ix};
 use super::model::{MAX_TINE_ROWS, Model};
-use serde::{Deserialize, Serialize};
-
 use super::outcome::{
     ChannelSet, ConstantSpeed, Failure, FailureReason, MainCycle, Outcome, Recorder, TineRow,
 };
@@ -235,7 +235,7 @@ pub struct EarlyStop {
 
 /// What a search run tells: whether and when the target was reached, and the constant-speed
 /// averages up to the stop.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Probe {
     pub time_to_target_s: Option<f64>,
     pub constant_speed: Option<ConstantSpeed>,

@@ -179,7 +179,7 @@ pub struct LightCase {
 
 /// The published figures, parsed from the file committed with the code.
 pub fn published() -> PaperResults {
-    toml::from_str(PAPER_RESULTS).expect("tests/data/paper_results.toml is valid")
+    toml::from_str(PAPER_RESULTS).expect("src/study/paper_results.toml is valid")
 }
 
 /// The paper's 120-case study as a grid.
