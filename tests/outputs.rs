@@ -220,6 +220,33 @@ fn a_series_records_the_selected_channels_only() {
         "the driven axle pushes"
     );
     assert!(at("rear_motor_power_w") > 0.0 && at("battery_current_a") > 0.0);
+    // At rest at the end of the settling, the channels balance the weights as the sign
+    // convention says: the vertical forces (up) carry robot and harrow; the harrow hangs on
+    // its wheels, its tines and the hook, so the hook presses the robot down by the rest.
+    let settle = s.cycle.settle_time_s;
+    let j = a
+        .column("time_s")
+        .unwrap()
+        .iter()
+        .rposition(|&t| t < settle - 0.05)
+        .unwrap();
+    let at = |n: &str| a.column(n).unwrap()[j];
+    let g = 9.81;
+    let tines = at("tine_row_1_vertical_force_n") + at("tine_row_2_vertical_force_n");
+    let up = at("front_axle_vertical_force_n")
+        + at("rear_axle_vertical_force_n")
+        + at("harrow_axle_vertical_force_n")
+        + tines;
+    let weight = (s.robot.mass_kg + s.implement.mass_kg) * g;
+    assert!((up - weight).abs() < 2e-3 * weight, "{up} vs {weight}");
+    let hook = -(s.implement.mass_kg * g - at("harrow_axle_vertical_force_n") - tines);
+    assert!(at("hook_vertical_force_n") < 0.0);
+    assert!(
+        (at("hook_vertical_force_n") - hook).abs() < 1e-2 * hook.abs(),
+        "{} vs {hook}",
+        at("hook_vertical_force_n")
+    );
+    assert!(at("speed_kmh").abs() < 0.01 && at("hook_draft_force_n").abs() < 5.0);
     // An unknown name is named.
     let e = ChannelSet::parse(&["tine_row_3_depth_m"], 2).unwrap_err();
     assert!(e.to_string().contains("tine_row_3_depth_m"), "{e}");
@@ -387,7 +414,7 @@ fn a_cancelled_study_keeps_the_cases_it_finished() {
     assert_eq!(*heard.lock().unwrap(), [run.results[0].case_index]);
     // The finished case is the same as when run alone.
     let i = run.results[0].case_index;
-    let alone = study::run_case(&cases[i], &AtomicBool::new(false)).unwrap();
+    let alone = study::run_case(i, &cases[i], &AtomicBool::new(false)).unwrap();
     assert_eq!(alone.outcome, run.results[0].outcome);
 
     // Not cancelled: all cases, in case order, each streamed once.

@@ -252,8 +252,8 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
     }
 }
 
-/// Runs one case: calibrate as asked, then the full run.
-pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError> {
+/// Runs one case, the `index`th of its study: calibrate as asked, then the full run.
+pub fn run_case(index: usize, case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError> {
     let started = std::time::Instant::now();
     let mut observer = |_: Progress| {
         if cancel.load(Ordering::Relaxed) {
@@ -271,7 +271,7 @@ pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError
     }
     let c = calibrate::calibrate(&scenario, depth, case.p_gain, &mut observer)?;
     Ok(CaseResult {
-        case_index: 0,
+        case_index: index,
         robot: case.robot.clone(),
         soil: case.soil.clone(),
         target_depth_m: case.target_depth_m,
@@ -313,9 +313,8 @@ pub fn run(
             if cancel.load(Ordering::Relaxed) {
                 return None;
             }
-            match run_case(&cases[i], cancel) {
-                Ok(mut r) => {
-                    r.case_index = i;
+            match run_case(i, &cases[i], cancel) {
+                Ok(r) => {
                     on_result(i, &r);
                     Some(r)
                 }
