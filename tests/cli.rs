@@ -31,25 +31,47 @@ fn run_json_has_the_documented_fields() {
         "--json",
     ]);
     assert_eq!(code, 0, "{err}");
-    let v: Value = serde_json::from_str(&out).unwrap();
+    let top: Value = serde_json::from_str(&out).unwrap();
+    assert!(top["run"]["wall_time_s"].is_number(), "run metadata apart");
+    let provenance = &top["result"]["provenance"];
+    assert_eq!(provenance["model_version"], tilth::sim::MODEL_VERSION);
+    assert!(
+        provenance["request_hash"]
+            .as_str()
+            .unwrap()
+            .starts_with("sha256:")
+    );
+    assert!(
+        top["result"]["calibration"]["gain"]["succeeded"]
+            .as_bool()
+            .unwrap()
+    );
+    let v = &top["result"]["outcome"];
+    assert!(
+        out.find("\"success\"") < out.find("\"main_cycle\""),
+        "the verdict leads"
+    );
     for key in [
         "success",
-        "failure_reason",
-        "wh_per_km",
-        "kwh_per_ha",
-        "ha_per_charge",
-        "time_to_target_s",
-        "cycle_duration_s",
-        "regenerated_wh",
-        "losses_wh_per_km",
-        "energy_balance_residual",
-        "simulated_time_s",
-        "constant_speed",
+        "failure",
         "p_gain",
-        "wall_time_s",
-        "model_version",
+        "main_cycle",
+        "time_to_target_s",
+        "peak_speed_kmh",
+        "constant_speed",
+        "simulated_time_s",
     ] {
         assert!(v.get(key).is_some(), "missing {key}");
+    }
+    for key in [
+        "energy_consumption_wh_per_km",
+        "energy_consumption_kwh_per_ha",
+        "area_per_charge_ha",
+        "duration_s",
+        "regenerated_energy_wh",
+        "energy_balance_residual",
+    ] {
+        assert!(v["main_cycle"][key].is_number(), "missing main_cycle.{key}");
     }
     for key in [
         "robot_tires",
@@ -62,23 +84,26 @@ fn run_json_has_the_documented_fields() {
         "auxiliary",
     ] {
         assert!(
-            v["losses_wh_per_km"][key].is_number(),
+            v["main_cycle"]["losses_per_km"][format!("{key}_wh_per_km")].is_number(),
+            "missing losses_per_km.{key}"
+        );
+        assert!(
+            v["main_cycle"]["losses"][format!("{key}_wh")].is_number(),
             "missing losses.{key}"
         );
     }
     for key in [
         "speed_kmh",
-        "slip_front",
-        "slip_rear",
-        "draft_force_n",
-        "tine_force_x_n",
-        "tine_force_z_n",
-        "tine_depth_front_m",
-        "tine_depth_back_m",
-        "rear_tire_bottom_z_m",
-        "harrow_tire_bottom_z_m",
-        "motor_power_front_kw",
-        "motor_power_rear_kw",
+        "front_axle_slip",
+        "rear_axle_slip",
+        "hook_draft_force_n",
+        "tine_draft_force_n",
+        "tine_vertical_force_n",
+        "tine_depth_m",
+        "rear_axle_wheel_bottom_height_m",
+        "harrow_axle_wheel_bottom_height_m",
+        "front_motor_power_w",
+        "rear_motor_power_w",
     ] {
         assert!(
             v["constant_speed"][key].is_number(),
@@ -86,10 +111,18 @@ fn run_json_has_the_documented_fields() {
         );
     }
     assert_eq!(v["success"], true);
+    assert_eq!(
+        v["constant_speed"]["tine_rows"].as_array().unwrap().len(),
+        2
+    );
     // kWh/ha = (Wh/km)/130 for the 1.3 m harrow (MODEL §11.2).
     let (whkm, kwhha) = (
-        v["wh_per_km"].as_f64().unwrap(),
-        v["kwh_per_ha"].as_f64().unwrap(),
+        v["main_cycle"]["energy_consumption_wh_per_km"]
+            .as_f64()
+            .unwrap(),
+        v["main_cycle"]["energy_consumption_kwh_per_ha"]
+            .as_f64()
+            .unwrap(),
     );
     assert!((whkm / 130.0 - kwhha).abs() < 1e-9);
 }
@@ -106,11 +139,14 @@ fn bad_input_is_named_and_exits_2() {
         "NaN",
     ]);
     assert_eq!(code, 2);
-    assert!(err.contains("cycle.speed_kmh"), "{err}");
+    assert!(err.contains("/scenario/cycle/speed_kmh"), "{err}");
     let (code, _, err) = tilth(&["run", "--robot", "awd", "--soil", "peat"]);
     assert_eq!(code, 2);
     assert!(err.contains("soil") && err.contains("peat"), "{err}");
     let (code, _, err) = tilth(&["wheel", "--slip", "0.5:0.1:0.1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("/slip_to"), "{err}");
+    let (code, _, err) = tilth(&["wheel", "--slip", "0.5:0.1"]);
     assert_eq!(code, 2);
     assert!(err.contains("--slip"), "{err}");
 }
@@ -140,18 +176,20 @@ fn series_csv_has_a_header_and_rows_every_interval() {
     let text = std::fs::read_to_string(&path).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(header[0], "time_s");
+    assert_eq!(header[0], "time_s [s]");
     for col in [
-        "speed_kmh",
-        "reference_speed_kmh",
-        "slip_rear",
-        "sinkage_front_m",
-        "hook_force_x_n",
-        "motor_power_rear_w",
-        "battery_current_a",
-        "soc",
-        "throttle_rear",
-        "brake_front",
+        "speed_kmh [km/h]",
+        "reference_speed_kmh [km/h]",
+        "rear_axle_slip [1]",
+        "front_axle_sinkage_m [m]",
+        "hook_draft_force_n [N]",
+        "rear_motor_power_w [W]",
+        "battery_current_a [A]",
+        "state_of_charge [1]",
+        "rear_throttle [1]",
+        "front_brake [1]",
+        "tine_row_1_depth_m [m]",
+        "tine_row_2_draft_force_n [N]",
     ] {
         assert!(header.contains(&col), "missing column {col}");
     }
@@ -180,7 +218,7 @@ fn wheel_rig_reproduces_the_constant_load_table() {
     let p = &v["points"][0];
     // MODEL §4.13: h = −0.04477 m, F_x = 492.93 N at s = 0.2.
     assert!((p["sinkage_m"].as_f64().unwrap() - 0.04477).abs() < 1e-5);
-    assert!((p["force_x_n"].as_f64().unwrap() - 492.93).abs() < 0.5);
+    assert!((p["longitudinal_force_n"].as_f64().unwrap() - 492.93).abs() < 0.5);
 }
 
 /// The public reference tables plug in as user tables (comparison only; they are not in the repo).
@@ -218,11 +256,16 @@ fn reference_tables_plug_in_and_give_similar_energy() {
     let argv: Vec<&str> = args.iter().map(String::as_str).collect();
     let (code, theirs, err) = tilth(&argv);
     assert_eq!(code, 0, "{err}");
-    let own: Value = serde_json::from_str(&own).unwrap();
-    let theirs: Value = serde_json::from_str(&theirs).unwrap();
+    let own: Value = serde_json::from_str::<Value>(&own).unwrap()["result"]["outcome"].clone();
+    let theirs: Value =
+        serde_json::from_str::<Value>(&theirs).unwrap()["result"]["outcome"].clone();
     let (a, b) = (
-        own["wh_per_km"].as_f64().unwrap(),
-        theirs["wh_per_km"].as_f64().unwrap(),
+        own["main_cycle"]["energy_consumption_wh_per_km"]
+            .as_f64()
+            .unwrap(),
+        theirs["main_cycle"]["energy_consumption_wh_per_km"]
+            .as_f64()
+            .unwrap(),
     );
     assert!(theirs["success"].as_bool().unwrap());
     // Different maps, same robot: within 5 %; and not identical (the tables were used).
@@ -240,15 +283,17 @@ fn a_gain_in_the_scenario_file_is_used_unless_the_flag_asks_for_auto() {
     std::fs::write(&path, r#"{"robot": "rwd2", "soil": "sandy_loam", "cycle": {"speed_kmh": 6, "distance_m": 30}, "controller": {"p_gain": 4}}"#).unwrap();
     let p = path.to_str().unwrap();
     let (code, out, err) = tilth(&["run", "--scenario", p, "--json"]);
-    assert_eq!(code, 0, "{err}");
-    let v: Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(v["p_gain"], 4.0);
+    // At gain 4 this robot falls short of the target: a valid run with a failed verdict.
+    assert_eq!(code, 3, "{err}");
+    let v = serde_json::from_str::<Value>(&out).unwrap()["result"].clone();
+    assert_eq!(v["outcome"]["p_gain"], 4.0);
+    assert_eq!(v["outcome"]["failure"]["reason"], "gain_too_low");
     assert!(v["calibration"]["gain"].is_null());
     let (code, out, err) = tilth(&["run", "--scenario", p, "--p-gain", "auto", "--json"]);
     assert_eq!(code, 0, "{err}");
-    let v: Value = serde_json::from_str(&out).unwrap();
+    let v = serde_json::from_str::<Value>(&out).unwrap()["result"].clone();
     assert!(v["calibration"]["gain"]["succeeded"].as_bool().unwrap());
-    assert_eq!(v["p_gain"], v["calibration"]["gain"]["p_gain"]);
+    assert_eq!(v["outcome"]["p_gain"], v["calibration"]["gain"]["p_gain"]);
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -259,14 +304,14 @@ fn study_grid_reports_matrices_statistics_and_cases() {
     let grid = dir.join("grid.json");
     std::fs::write(
         &grid,
-        r#"{"robots": ["rwd2", "fwd1"], "soils": ["clayey_loam"], "set_depths_m": [0.03], "speeds_kmh": [8],
-            "overrides": {"cycle": {"distance_m": 30}}, "p_gain": 10}"#,
+        r#"{"grid": {"robots": ["rwd2", "fwd1"], "soils": ["clayey_loam"], "set_depths_m": [0.03], "speeds_kmh": [8],
+            "overrides": {"cycle": {"distance_m": 30}}, "p_gain": 10}}"#,
     )
     .unwrap();
     let out_md = dir.join("report.md");
     let (code, out, err) = tilth(&[
         "study",
-        "--grid",
+        "--spec",
         grid.to_str().unwrap(),
         "--json",
         "--out",
@@ -279,41 +324,132 @@ fn study_grid_reports_matrices_statistics_and_cases() {
     let cases = v["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);
     for key in [
+        "case_index",
         "robot",
         "soil",
         "target_depth_m",
-        "speed_kmh",
+        "target_speed_kmh",
         "set_depth_m",
-        "p_gain",
-        "success",
-        "failure_reason",
-        "wh_per_km",
-        "losses_wh_per_km",
+        "effort",
+        "outcome",
     ] {
         assert!(cases[0].get(key).is_some(), "case lacks {key}");
     }
     let rwd2 = cases.iter().find(|c| c["robot"] == "rwd2").unwrap();
     let fwd1 = cases.iter().find(|c| c["robot"] == "fwd1").unwrap();
     assert_eq!(
-        (rwd2["success"].as_bool(), fwd1["failure_reason"].as_str()),
+        (
+            rwd2["outcome"]["success"].as_bool(),
+            fwd1["outcome"]["failure"]["reason"].as_str()
+        ),
         (Some(true), Some("did_not_move"))
     );
-    assert_eq!(v["matrices"].as_array().unwrap().len(), 2);
-    assert_eq!(v["statistics"][0]["cases"], 1);
+    assert!(fwd1["outcome"]["main_cycle"].is_null());
+    assert!(rwd2["outcome"]["main_cycle"]["energy_consumption_wh_per_km"].is_number());
+    assert_eq!(v["report"]["matrices"].as_array().unwrap().len(), 2);
+    assert_eq!(v["report"]["statistics"][0]["cases"], 1);
     assert!(v["wall_time_s"].as_f64().unwrap() > 0.0);
     let md = std::fs::read_to_string(&out_md).unwrap();
     assert!(
-        md.contains("**FWD1 on clayey_loam**") && md.contains("✗ no move"),
+        md.contains("**fwd1 on clayey_loam**") && md.contains("✗ no move"),
         "{md}"
     );
     // A bad grid names the case and the field.
     std::fs::write(
         &grid,
-        r#"{"robots": ["rwd2"], "soils": ["peat"], "set_depths_m": [0.03], "speeds_kmh": [8]}"#,
+        r#"{"grid": {"robots": ["rwd2"], "soils": ["peat"], "set_depths_m": [0.03], "speeds_kmh": [8]}}"#,
     )
     .unwrap();
-    let (code, _, err) = tilth(&["study", "--grid", grid.to_str().unwrap()]);
+    let (code, _, err) = tilth(&["study", "--spec", grid.to_str().unwrap()]);
     assert_eq!(code, 2);
-    assert!(err.contains("soil") && err.contains("peat"), "{err}");
+    assert!(
+        err.contains("/grid/soils/0") && err.contains("peat"),
+        "{err}"
+    );
+    // An override that fails fails once, under its own field.
+    std::fs::write(
+        &grid,
+        r#"{"grid": {"robots": ["rwd2", "awd"], "soils": ["sandy_loam"], "set_depths_m": [0.03], "speeds_kmh": [8, 60],
+            "overrides": {"robot": {"mass_kg": -1}}}}"#,
+    )
+    .unwrap();
+    let (code, _, err) = tilth(&["study", "--spec", grid.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("/grid/speeds_kmh/1")
+            && err.matches("/grid/overrides/robot/mass_kg").count() == 1,
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `--print-request` prints the normalized request; running it reproduces the run bit for bit.
+#[test]
+fn a_printed_request_reproduces_the_run() {
+    let dir = std::env::temp_dir().join(format!("tilth-request-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let flags = [
+        "run",
+        "--robot",
+        "rwd2",
+        "--soil",
+        "clayey_loam",
+        "--tine-depth-m",
+        "0.08",
+        "--speed-kmh",
+        "8",
+        "--distance-m",
+        "25",
+    ];
+    let (code, printed, err) = tilth(&[&flags[..], &["--print-request"]].concat());
+    assert_eq!(code, 0, "{err}");
+    let path = dir.join("request.json");
+    std::fs::write(&path, &printed).unwrap();
+    let (code, a, err) = tilth(&[&flags[..], &["--json"]].concat());
+    assert_eq!(code, 0, "{err}");
+    let (code, b, err) = tilth(&["run", "--request", path.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let (a, b): (Value, Value) = (
+        serde_json::from_str(&a).unwrap(),
+        serde_json::from_str(&b).unwrap(),
+    );
+    assert_eq!(a["result"], b["result"]);
+    // The request names its gain choice explicitly: "auto" here.
+    let r: Value = serde_json::from_str(&printed).unwrap();
+    assert_eq!(r["p_gain"], "auto");
+    assert_eq!(r["target_depth_m"], 0.08);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Exit codes: 0 done, 2 invalid input, 3 a valid scenario the robot cannot do.
+#[test]
+fn an_infeasible_scenario_exits_3() {
+    let (code, out, _) = tilth(&[
+        "run",
+        "--robot",
+        "fwd1",
+        "--soil",
+        "clayey_loam",
+        "--set-depth-m",
+        "0.074",
+        "--p-gain",
+        "10",
+        "--distance-m",
+        "20",
+        "--json",
+    ]);
+    assert_eq!(code, 3);
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["result"]["outcome"]["failure"]["reason"], "did_not_move");
+    let (code, _, err) = tilth(&[
+        "run",
+        "--robot",
+        "fwd1",
+        "--soil",
+        "clayey_loam",
+        "--tine-depth-m",
+        "0.3",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("/target_depth_m"), "{err}");
 }

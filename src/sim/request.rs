@@ -12,7 +12,7 @@ use sha2::{Digest, Sha256};
 use utoipa::ToSchema;
 
 use super::calibrate::{self, Calibration};
-use super::outcome::Outcome;
+use super::outcome::{ChannelSet, Outcome};
 use super::patch::present;
 use super::run::{Observer, SimError};
 use super::scenario::{P_GAIN, caps};
@@ -162,6 +162,7 @@ pub struct ValidRequest {
     depth: DepthChoice,
     gain: GainChoice,
     output: OutputOptions,
+    channels: ChannelSet,
     normalized: SimulateRequest,
     hash: String,
     robot: Option<super::presets::RobotPreset>,
@@ -257,9 +258,11 @@ impl SimulateRequest {
                 );
             }
         }
-        if let Some(channels) = &self.output.channels {
-            check_channels(channels, &mut c);
-        }
+        let channels = channel_set(
+            &self.output.channels,
+            scenario.implement.tine_rows.len(),
+            &mut c,
+        );
         c.finish()?;
         let scenario = ValidScenario::adjusted(scenario);
         let normalized = SimulateRequest {
@@ -274,6 +277,7 @@ impl SimulateRequest {
             depth,
             gain,
             output: self.output.clone(),
+            channels,
             normalized,
             hash,
             robot: resolved.robot,
@@ -282,23 +286,26 @@ impl SimulateRequest {
     }
 }
 
-fn check_channels(channels: &[String], c: &mut Checker) {
-    let known = super::outcome::Series::COLUMNS;
-    if channels.is_empty() {
+/// The channel selection, checked against the harrow's rows (all channels when absent).
+fn channel_set(channels: &Option<Vec<String>>, rows: usize, c: &mut Checker) -> ChannelSet {
+    let Some(names) = channels else {
+        return ChannelSet::all();
+    };
+    if names.is_empty() {
         c.fail(
             "/output/channels",
             Code::OutOfRange,
             "lists no channel: name at least one, or leave the field out to record all",
         );
     }
-    for (i, name) in channels.iter().enumerate() {
-        if !known.contains(&name.as_str()) {
+    for (i, name) in names.iter().enumerate() {
+        if let Err(e) = ChannelSet::parse(std::slice::from_ref(name), rows) {
             c.fail(
                 format!("/output/channels/{i}"),
                 Code::UnknownValue,
-                format!("unknown channel \"{name}\"; known: {}", known.join(", ")),
+                e.to_string(),
             );
-        } else if channels[..i].contains(name) {
+        } else if names[..i].contains(name) {
             c.fail(
                 format!("/output/channels/{i}"),
                 Code::Inconsistent,
@@ -306,6 +313,7 @@ fn check_channels(channels: &[String], c: &mut Checker) {
             );
         }
     }
+    ChannelSet::parse(names, rows).unwrap_or_default()
 }
 
 /// `sha256:` and the hex digest of the request's canonical JSON (struct fields in declaration
@@ -327,6 +335,10 @@ impl ValidRequest {
     }
     pub fn output(&self) -> &OutputOptions {
         &self.output
+    }
+    /// The series channels to record.
+    pub fn channels(&self) -> &ChannelSet {
+        &self.channels
     }
     /// The request with every preset resolved and every default written out.
     pub fn normalized(&self) -> &SimulateRequest {

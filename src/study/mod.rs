@@ -2,23 +2,24 @@
 //! matrices, Wh/km statistics, trends and, for the paper's study, the comparison with its
 //! published figures.
 //!
-//! This layer sits on the pure core (`sim`): it adds parallelism (a rayon pool), progress and
-//! cancellation across cases; no I/O.
+//! This layer sits on the pure core (`sim`): it adds parallelism (on the caller's rayon pool),
+//! a result stream and cancellation across cases; no I/O.
 
 pub mod paper;
 pub mod report;
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::sim::calibrate::Effort;
+use crate::sim::calibrate::{DepthCalibration, Effort, GainSearch};
 use crate::sim::presets::{RobotPreset, SoilPreset};
 use crate::sim::request::{self, GainChoice, SimulateRequest, ValidRequest};
 use crate::sim::scenario::{CyclePatch, ImplementPatch, RobotPatch, SoilPatch};
 use crate::sim::spec::{PartSpec, ScenarioSpec};
-use crate::sim::validate::{Bound, Checker, Code, ValidationErrors};
+use crate::sim::validate::{Bound, Checker, Code, FieldError, ValidationErrors};
 use crate::sim::{Flow, Outcome, Progress, SimError};
 
 /// Most cases one study may have.
@@ -91,18 +92,39 @@ pub struct Case {
     pub request: ValidRequest,
 }
 
-/// The result of one case, flat: labels, calibration and every outcome field.
+/// The result of one case: its labels, what the calibration found, and the outcome (without
+/// its series).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CaseResult {
+    /// Position of the case in the study's list of cases (0-based).
+    pub case_index: usize,
+    /// The robot's and soil's preset names ("custom" for one given in full).
     pub robot: String,
     pub soil: String,
+    /// The actual average tine depth the case was calibrated for [m]; `null`: the set depth was
+    /// used as given.
     pub target_depth_m: Option<f64>,
-    pub speed_kmh: f64,
+    /// Target (cruise) speed of the cycle [km/h].
+    pub target_speed_kmh: f64,
+    /// The set tine depth the case ran with [m].
     pub set_depth_m: f64,
-    pub calibration: Effort,
+    /// The depth calibration, when the case asked for a target depth.
+    pub depth_calibration: Option<DepthCalibration>,
+    /// The gain search, when the case asked for `"auto"`.
+    pub gain_search: Option<GainSearch>,
+    /// Runs and simulated time of the case, calibration included.
+    pub effort: Effort,
+    /// Wall-clock time of the case [s] (the only number that is not reproducible).
     pub wall_time_s: f64,
-    #[serde(flatten)]
     pub outcome: Outcome,
+}
+
+/// What a study run returns: the finished cases, in case order, and whether it was cancelled
+/// (then only the cases finished by then are there).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyRun {
+    pub results: Vec<CaseResult>,
+    pub cancelled: bool,
 }
 
 /// Why a study did not produce results.
@@ -110,8 +132,6 @@ pub struct CaseResult {
 pub enum StudyError {
     #[error(transparent)]
     Invalid(#[from] ValidationErrors),
-    #[error("the study was cancelled")]
-    Cancelled,
 }
 
 impl StudySpec {
@@ -121,17 +141,19 @@ impl StudySpec {
     }
 
     /// The simulation requests of the study, unvalidated, with the pointer of the field each
-    /// comes from.
-    pub fn requests(&self) -> Result<Vec<(String, SimulateRequest)>, ValidationErrors> {
+    /// comes from, and the errors of the study's own fields (a grid's axes).
+    pub fn requests(&self) -> (Vec<(String, SimulateRequest)>, Vec<FieldError>) {
         match self {
             StudySpec::Grid(g) => g.requests("/grid"),
             StudySpec::Paper(p) => paper::grid(&p.overrides).requests("/paper"),
-            StudySpec::Cases(list) => Ok(list
-                .cases
-                .iter()
-                .enumerate()
-                .map(|(i, c)| (format!("/cases/{i}"), c.clone()))
-                .collect()),
+            StudySpec::Cases(list) => (
+                list.cases
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| (format!("/cases/{i}"), c.clone()))
+                    .collect(),
+                Vec::new(),
+            ),
         }
     }
 }
@@ -141,7 +163,8 @@ const GRID_SPEED: Bound = Bound::closed(0.1, 25.0);
 const GRID_DEPTH: Bound = Bound::up_to(2.0);
 
 impl Grid {
-    fn requests(&self, at: &str) -> Result<Vec<(String, SimulateRequest)>, ValidationErrors> {
+    /// The cases of the grid's valid values, and the errors of the invalid ones.
+    fn requests(&self, at: &str) -> (Vec<(String, SimulateRequest)>, Vec<FieldError>) {
         let mut c = Checker::default();
         for (field, n) in [
             ("robots", self.robots.len()),
@@ -175,17 +198,26 @@ impl Grid {
                 Vec::new()
             }
         };
-        for (i, &v) in self.speeds_kmh.iter().enumerate() {
-            c.range(format!("{at}/speeds_kmh/{i}"), v, GRID_SPEED);
-        }
-        for (name, list) in [
-            ("target_depths_m", &self.target_depths_m),
-            ("set_depths_m", &self.set_depths_m),
-        ] {
-            for (i, &v) in list.iter().enumerate() {
-                c.range(format!("{at}/{name}/{i}"), v, GRID_DEPTH);
-            }
-        }
+        // Only the valid values of an axis make cases, so that the overrides are checked too.
+        let speeds: Vec<f64> = (self.speeds_kmh.iter().enumerate())
+            .filter(|&(i, &v)| c.range(format!("{at}/speeds_kmh/{i}"), v, GRID_SPEED))
+            .map(|(_, &v)| v)
+            .collect();
+        let name = if self.target_depths_m.is_empty() {
+            "set_depths_m"
+        } else {
+            "target_depths_m"
+        };
+        let depths: Vec<(Option<f64>, Option<f64>)> = (depths.into_iter().enumerate())
+            .filter(|&(i, (t, s))| {
+                c.range(
+                    format!("{at}/{name}/{i}"),
+                    t.or(s).unwrap_or(0.0),
+                    GRID_DEPTH,
+                )
+            })
+            .map(|(_, d)| d)
+            .collect();
         if matches!(self.overrides.robot, Some(PartSpec::Preset(_)))
             || matches!(&self.overrides.robot, Some(PartSpec::Patch(p)) if p.preset.is_some())
         {
@@ -204,20 +236,20 @@ impl Grid {
                 "must not name a preset: the grid's soils do",
             );
         }
-        let total = self.robots.len() * self.soils.len() * depths.len() * self.speeds_kmh.len();
+        let total = self.robots.len() * self.soils.len() * depths.len() * speeds.len();
         if total > MAX_CASES {
             c.fail(
                 at,
                 Code::TooLarge,
                 format!("has {total} cases; at most {MAX_CASES} are allowed"),
             );
+            return (Vec::new(), c.errors);
         }
-        c.finish()?;
         let mut out = Vec::with_capacity(total);
         for &robot in &self.robots {
             for &soil in &self.soils {
                 for &(target, set) in &depths {
-                    for &speed in &self.speeds_kmh {
+                    for &speed in &speeds {
                         out.push((
                             format!("{at}/overrides"),
                             self.case(robot, soil, target, set, speed),
@@ -226,7 +258,7 @@ impl Grid {
                 }
             }
         }
-        Ok(out)
+        (out, c.errors)
     }
 
     /// One case of the grid: the overrides with the grid's robot, soil, depth and speed.
@@ -292,9 +324,9 @@ impl Grid {
 /// Expands and validates a study into its cases; every error names the field it comes from
 /// (`/cases/3/scenario/robot/mass_kg`, `/grid/speeds_kmh/2`, `/grid/overrides/…`).
 pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ValidationErrors> {
-    let requests = study.requests()?;
+    let (requests, mut errors) = study.requests();
     if requests.len() > MAX_CASES {
-        return Err(crate::sim::validate::FieldError::new(
+        return Err(FieldError::new(
             "/cases",
             Code::TooLarge,
             format!(
@@ -305,7 +337,6 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ValidationErrors> {
         .into());
     }
     let mut cases = Vec::with_capacity(requests.len());
-    let mut errors: Vec<crate::sim::validate::FieldError> = Vec::new();
     for (at, r) in requests {
         match r.validate() {
             Ok(v) => cases.push(Case {
@@ -328,7 +359,7 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ValidationErrors> {
                             .strip_prefix("/scenario")
                             .unwrap_or(&f.pointer)
                             .to_owned();
-                        crate::sim::validate::FieldError {
+                        FieldError {
                             pointer: format!("{at}{pointer}"),
                             ..f
                         }
@@ -349,15 +380,8 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ValidationErrors> {
     }
 }
 
-/// Progress of a study: cases finished out of all.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct StudyProgress {
-    pub done: usize,
-    pub total: usize,
-}
-
-/// Runs one case: calibrate as asked, then the full run.
-pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError> {
+/// Runs one case, the `index`th of its study: calibrate as asked, then the full run.
+pub fn run_case(index: usize, case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError> {
     let started = std::time::Instant::now();
     let mut observer = |_: Progress| {
         if cancel.load(Ordering::Relaxed) {
@@ -368,12 +392,15 @@ pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError
     };
     let r = request::execute(&case.request, &mut observer)?;
     Ok(CaseResult {
+        case_index: index,
         robot: case.robot.clone(),
         soil: case.soil.clone(),
         target_depth_m: case.target_depth_m,
-        speed_kmh: case.request.scenario().cycle.speed_kmh,
+        target_speed_kmh: case.request.scenario().cycle.speed_kmh,
         set_depth_m: r.calibration.set_depth_m,
-        calibration: r.calibration.effort,
+        depth_calibration: r.calibration.depth,
+        gain_search: r.calibration.gain,
+        effort: r.calibration.effort,
         wall_time_s: started.elapsed().as_secs_f64(),
         outcome: Outcome {
             series: None,
@@ -382,20 +409,15 @@ pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError
     })
 }
 
-/// Runs the cases on a rayon pool of `threads` threads (all cores when `None`), slowest first
-/// for a short tail; results come back in the cases' order. `progress` hears of each finished
-/// case; setting `cancel` stops every running case.
+/// Runs the cases on the current rayon pool (the caller's: run this inside `pool.install` to
+/// choose the threads), slowest first for a short tail. `on_result` hears of each case as it
+/// finishes, with its index in `cases`. Setting `cancel` stops every running case and starts
+/// no new one; the cases finished by then are returned, with `cancelled` set.
 pub fn run(
     cases: &[Case],
-    threads: Option<usize>,
-    progress: &(dyn Fn(StudyProgress) + Sync),
+    on_result: &(dyn Fn(usize, &CaseResult) + Sync),
     cancel: &AtomicBool,
-) -> Result<Vec<CaseResult>, StudyError> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        builder = builder.num_threads(n.max(1));
-    }
-    let pool = builder.build().expect("a thread pool can be built");
+) -> Result<StudyRun, StudyError> {
     // Low target speeds mean long cycles: start those first.
     let mut order: Vec<usize> = (0..cases.len()).collect();
     order.sort_by(|&a, &b| {
@@ -406,29 +428,31 @@ pub fn run(
             .speed_kmh
             .total_cmp(&cases[b].request.scenario().cycle.speed_kmh)
     });
-    let done = AtomicUsize::new(0);
-    let total = cases.len();
-    let results: Vec<(usize, Result<CaseResult, SimError>)> = pool.install(|| {
-        order
-            .par_iter()
-            .map(|&i| {
-                let r = run_case(&cases[i], cancel);
-                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                progress(StudyProgress { done: n, total });
-                (i, r)
-            })
-            .collect()
-    });
-    let mut out: Vec<Option<CaseResult>> = vec![None; total];
-    for (i, r) in results {
-        match r {
-            Ok(r) => out[i] = Some(r),
-            Err(SimError::Cancelled) => return Err(StudyError::Cancelled),
-            Err(SimError::Invalid(e)) => return Err(StudyError::Invalid(e)),
-        }
+    let invalid: Mutex<Option<ValidationErrors>> = Mutex::new(None);
+    let finished: Vec<CaseResult> = order
+        .par_iter()
+        .filter_map(|&i| {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
+            match run_case(i, &cases[i], cancel) {
+                Ok(r) => {
+                    on_result(i, &r);
+                    Some(r)
+                }
+                Err(SimError::Cancelled) => None,
+                Err(SimError::Invalid(e)) => {
+                    invalid.lock().expect("not poisoned").get_or_insert(e);
+                    None
+                }
+            }
+        })
+        .collect();
+    if let Some(e) = invalid.into_inner().expect("not poisoned") {
+        return Err(StudyError::Invalid(e));
     }
-    Ok(out
-        .into_iter()
-        .map(|r| r.expect("every case ran"))
-        .collect())
+    let mut results = finished;
+    results.sort_by_key(|r| r.case_index);
+    let cancelled = results.len() < cases.len();
+    Ok(StudyRun { results, cancelled })
 }
