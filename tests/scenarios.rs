@@ -23,6 +23,25 @@ fn request_errors(request: Value) -> ValidationErrors {
 }
 
 #[test]
+fn preset_names_are_their_json_names() {
+    for &p in RobotPreset::ALL {
+        assert_eq!(serde_json::to_value(p).unwrap(), p.name());
+    }
+    for &p in SoilPreset::ALL {
+        assert_eq!(serde_json::to_value(p).unwrap(), p.name());
+    }
+    for &p in ScenarioPreset::ALL {
+        assert_eq!(serde_json::to_value(p).unwrap(), p.name());
+    }
+    for &p in presets::ImplementPreset::ALL {
+        assert_eq!(serde_json::to_value(p).unwrap(), p.name());
+    }
+    for &p in presets::CyclePreset::ALL {
+        assert_eq!(serde_json::to_value(p).unwrap(), p.name());
+    }
+}
+
+#[test]
 fn the_issue_example_is_a_complete_scenario() {
     let s = resolve(&json!({"robot": "rwd2", "soil": "clayey_loam", "implement": {"set_depth_m": 0.074}, "cycle": {"speed_kmh": 8}})).unwrap();
     assert_eq!(s.robot.drive, Drive::Rwd);

@@ -33,7 +33,7 @@ const DEPTH_WINDOW_S: f64 = 8.0;
 const FIRST_DEPTH_OFFSET_M: f64 = 0.032;
 
 /// Runs and simulated time a calibration spent.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Effort {
     /// Runs (probes, settlings and full runs), the reported run included.
     pub runs: u32,
@@ -49,7 +49,7 @@ impl Effort {
 }
 
 /// Result of the depth calibration.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct DepthCalibration {
     /// The actual average tine depth asked for [m].
     pub target_depth_m: f64,
@@ -64,7 +64,7 @@ pub struct DepthCalibration {
 }
 
 /// Result of the gain search.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct GainSearch {
     /// The lowest succeeding gain, or the highest gain tried when none succeeds; dimensionless.
     pub p_gain: f64,
@@ -75,7 +75,7 @@ pub struct GainSearch {
 }
 
 /// What a calibration found and cost, and the set depth and gain the final run used.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Calibration {
     /// Set depth of the final run (the request's, or the calibrated one).
     pub set_depth_m: f64,

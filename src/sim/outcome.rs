@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 use super::model::MAX_TINE_ROWS;
 
 /// Why a run did not succeed (MODEL §11.3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum FailureReason {
     /// The robot never got going: it did not finish the cycle and travelled less than 1 m of it
@@ -48,7 +48,7 @@ pub enum FailureReason {
 }
 
 /// Why a run failed: the reason as a code and a sentence for people.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Failure {
     pub reason: FailureReason,
     /// A sentence for people: what the robot did (e.g. the highest speed it reached).
@@ -58,14 +58,14 @@ pub struct Failure {
 macro_rules! losses {
     ($( $(#[$doc:meta])* $name:ident, $wh:ident, $per_km:ident; )*) => {
         /// Energy losses over the main cycle [Wh] (MODEL §11.4).
-        #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+        #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
         pub struct Losses {
             $( $(#[$doc])* pub $wh: f64, )*
         }
 
         /// Energy losses over the main cycle per km travelled [Wh/km] (MODEL §11.4): [`Losses`]
         /// divided by the main-cycle distance.
-        #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+        #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
         pub struct LossesPerKm {
             $( $(#[$doc])* pub $per_km: f64, )*
         }
@@ -123,7 +123,7 @@ losses! {
 /// The energy metrics of the main cycle (MODEL §11.2, §11.4), from its start (index i_mc) to the
 /// end of the run. Reported only for a successful run: what a job costs means nothing when the
 /// robot did not do the job.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct MainCycle {
     /// Battery energy per km travelled, E_b / d [Wh/km].
     pub energy_consumption_wh_per_km: f64,
@@ -151,8 +151,8 @@ pub struct MainCycle {
 }
 
 /// Averages of one tine row over the constant-speed section.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct TineRow {
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct TineRowAverages {
     /// Tine-tip depth below the original ground [m] (positive = in the soil).
     pub depth_m: f64,
     /// Row-total horizontal tine force [N] (positive = resisting travel).
@@ -165,7 +165,7 @@ pub struct TineRow {
 /// Averages over the constant-speed section (from when the reference first reaches the target
 /// speed to the start of the deceleration, MODEL §11.2). Reported for a failed run too, when it
 /// had a constant-speed section: they describe what the robot did.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ConstantSpeed {
     /// Robot speed v_x [km/h].
     pub speed_kmh: f64,
@@ -183,7 +183,7 @@ pub struct ConstantSpeed {
     /// are, MODEL §12 D24).
     pub tine_depth_m: f64,
     /// Each tine row, front first.
-    pub tine_rows: Vec<TineRow>,
+    pub tine_rows: Vec<TineRowAverages>,
     /// Height of the rear wheels' lowest point above the original ground [m] (negative = below).
     pub rear_axle_wheel_bottom_height_m: f64,
     /// Height of the harrow wheels' lowest point above the original ground [m] (negative = below).
@@ -230,7 +230,7 @@ impl ConstantSpeed {
 }
 
 /// One channel of the time series, as the API documents it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 pub struct ChannelInfo {
     /// The channel's name: its CSV column header and its name in `channels=a,b`. For the
     /// per-row channels, `{row}` stands for the row number (1 = front row).
@@ -483,7 +483,7 @@ pub struct UnknownChannel {
 
 /// Which channels a run records: all of them, or a selection (`time_s` is always recorded,
 /// first).
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(transparent)]
 pub struct ChannelSet {
     /// `None`: every channel; else the selected names, in the order given.
@@ -535,7 +535,7 @@ impl ChannelSet {
 }
 
 /// One recorded channel.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Column {
     /// The channel name (see [`CHANNELS`]).
     pub name: String,
@@ -548,7 +548,7 @@ pub struct Column {
 /// A time series: one column per recorded channel, sampled every `interval_s`. A sample with a
 /// non-finite value is left out entirely (`time_s` tells which instants are present); that
 /// happens only in the last step of a `non_finite_state` failure.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Series {
     /// Sampling interval [s].
     pub interval_s: f64,
@@ -629,7 +629,7 @@ impl Series {
 
 /// The result of one run. The verdict comes first; the energy metrics (`main_cycle`) exist only
 /// for a successful run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Outcome {
     /// MODEL §11.3: reached 98 % of the target speed between the start of the main cycle and its
     /// deceleration, and completed the cycle with every value finite.

@@ -251,7 +251,7 @@ impl SimulateRequest {
                     "/output/series_interval_s",
                     Code::TooLarge,
                     format!(
-                        "would record up to {samples:.0} samples (time limit {:.0} s); at most {:.0} are allowed",
+                        "would record up to {samples:.0} samples (a time limit of {:.0} s from the cycle's distance_m, speed_kmh, delays and time_limit_factor); at most {:.0} are allowed",
                         scenario.cycle.time_limit_s(),
                         caps::MAX_SERIES_SAMPLES
                     ),
@@ -378,7 +378,7 @@ impl Provenance {
 
 /// The result of one request: byte-stable for the same request and model version (wall time
 /// lives in the caller's run metadata, not here).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct SimulationResult {
     pub provenance: Provenance,
     /// What the depth calibration and the gain search found, and what they cost.

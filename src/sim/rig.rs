@@ -15,6 +15,16 @@ use super::wheel_soil::{Quadrature, Rule, sinkage_at_load};
 
 /// Most slip values one curve may have.
 pub const MAX_POINTS: usize = 10_000;
+const SLIP: Bound = Bound::closed(-1.0, 1.0);
+/// Ranges of the request's numbers (the JSON Schema carries them too).
+pub const RANGES: [(&str, Bound); 6] = [
+    ("/radius_m", Bound::positive(2.0)),
+    ("/width_m", Bound::positive(2.0)),
+    ("/load_n", Bound::positive(1e6)),
+    ("/slip_from", SLIP),
+    ("/slip_to", SLIP),
+    ("/slip_step", Bound::positive(2.0)),
+];
 
 /// A wheel-rig sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -131,13 +141,20 @@ impl WheelCurveRequest {
         if let Some(s) = &soil {
             s.check(&mut c, "/soil");
         }
-        c.range("/radius_m", self.radius_m, Bound::positive(2.0));
-        c.range("/width_m", self.width_m, Bound::positive(2.0));
-        c.range("/load_n", self.load_n, Bound::positive(1e6));
-        let slip = Bound::closed(-1.0, 1.0);
-        let from = c.range("/slip_from", self.slip_from, slip);
-        let to = c.range("/slip_to", self.slip_to, slip);
-        let step = c.range("/slip_step", self.slip_step, Bound::positive(2.0));
+        let values = [
+            self.radius_m,
+            self.width_m,
+            self.load_n,
+            self.slip_from,
+            self.slip_to,
+            self.slip_step,
+        ];
+        let ok: Vec<bool> = RANGES
+            .iter()
+            .zip(values)
+            .map(|(&(field, bound), v)| c.range(field, v, bound))
+            .collect();
+        let (from, to, step) = (ok[3], ok[4], ok[5]);
         let mut slips = Vec::new();
         if from && to && step {
             if self.slip_to < self.slip_from {

@@ -8,7 +8,8 @@ use super::energy::{EnergyWindow, kwh_per_ha};
 use super::engine::{self, Discrete, State, StepError, ix};
 use super::model::{MAX_TINE_ROWS, Model};
 use super::outcome::{
-    ChannelSet, ConstantSpeed, Failure, FailureReason, MainCycle, Outcome, Recorder, TineRow,
+    ChannelSet, ConstantSpeed, Failure, FailureReason, MainCycle, Outcome, Recorder,
+    TineRowAverages,
 };
 use super::terrain::Terrain;
 use super::validate::{ValidScenario, ValidationErrors};
@@ -27,7 +28,9 @@ fn did_not_move_speed(m: &Model) -> f64 {
 }
 
 /// The phase of the operation cycle a run is in (MODEL §2.6).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
     /// Robot and harrow settle onto the soil at standstill.
@@ -39,7 +42,7 @@ pub enum Phase {
 }
 
 /// Which run of a request a progress report is about.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Stage {
     /// A short calibration probe (a depth probe, a gain probe, or the settling they share):
@@ -51,7 +54,7 @@ pub enum Stage {
 }
 
 /// A progress report.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Progress {
     pub stage: Stage,
     pub phase: Phase,
@@ -104,7 +107,7 @@ pub enum SimError {
 struct Averages {
     n: f64,
     sum: ConstantSpeed,
-    rows: [TineRow; MAX_TINE_ROWS],
+    rows: [TineRowAverages; MAX_TINE_ROWS],
     /// Steps with traction control cutting a driven axle, and with a driven axle at full throttle.
     traction_limited: f64,
     saturated: f64,
@@ -151,9 +154,9 @@ impl Averages {
         }
         let s = &self.sum;
         let n = self.n;
-        let rows: Vec<TineRow> = self.rows[..m.row_count]
+        let rows: Vec<TineRowAverages> = self.rows[..m.row_count]
             .iter()
-            .map(|r| TineRow {
+            .map(|r| TineRowAverages {
                 depth_m: r.depth_m / n,
                 draft_force_n: r.draft_force_n / n,
                 vertical_force_n: r.vertical_force_n / n,
@@ -231,7 +234,7 @@ pub struct EarlyStop {
 
 /// What a search run tells: whether and when the target was reached, and the constant-speed
 /// averages up to the stop.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Probe {
     pub time_to_target_s: Option<f64>,
     pub constant_speed: Option<ConstantSpeed>,

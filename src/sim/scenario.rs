@@ -586,7 +586,7 @@ impl Scenario {
                 "/numerics/time_step_s",
                 Code::TooLarge,
                 format!(
-                    "the run could take {steps:.0} steps (time limit {:.0} s / step {} s); at most {:.0} are allowed: use a larger step, a shorter cycle or a higher speed",
+                    "the run could take {steps:.0} steps (a time limit of {:.0} s from the cycle's distance_m, speed_kmh, acceleration_m_s2, delays and time_limit_factor, over a time_step_s of {} s); at most {:.0} are allowed: use a larger step, a shorter cycle or a higher speed",
                     self.cycle.time_limit_s(),
                     self.numerics.time_step_s,
                     caps::MAX_STEPS
@@ -599,7 +599,7 @@ impl Scenario {
                 "/numerics/ground_resolution_m",
                 Code::TooLarge,
                 format!(
-                    "the ground grid would have {cells:.0} cells ({:.0} m at {} m); at most {:.0} are allowed",
+                    "the ground grid would have {cells:.0} cells ({:.0} m of ground from the cycle's distance_m, pre_cycle distance_m and speed_kmh, at a ground_resolution_m of {} m); at most {:.0} are allowed",
                     self.cycle.ground_length_m(),
                     self.numerics.ground_resolution_m,
                     caps::MAX_GROUND_CELLS
@@ -740,7 +740,9 @@ impl Motor {
             c.fail(
                 format!("{p}/max_power_w"),
                 Code::Inconsistent,
-                format!("gives a base speed (power / torque) above {p}/max_speed_rad_s"),
+                format!(
+                    "gives a base speed (max_power_w / max_torque_nm) above {p}/max_speed_rad_s"
+                ),
             );
         }
         if let Some(t) = &self.torque_curve {
@@ -891,7 +893,7 @@ impl Soil {
             c.fail(
                 format!("{p}/frictional_modulus_k_phi"),
                 Code::Inconsistent,
-                "the soil has no bearing stiffness (both moduli, or cohesion and k_c, are zero)",
+                "the soil has no bearing stiffness: cohesion_pa × cohesive_modulus_k_c + unit_weight_n_per_m3 × frictional_modulus_k_phi is zero",
             );
         }
         let k = &self.contact;
@@ -1099,12 +1101,12 @@ impl Cycle {
         c.range(
             format!("{p}/acceleration_m_s2"),
             self.acceleration_m_s2,
-            Bound::positive(10.0),
+            ACCELERATION,
         );
         c.range(
             format!("{p}/deceleration_m_s2"),
             self.deceleration_m_s2,
-            Bound::positive(10.0),
+            ACCELERATION,
         );
         c.range(
             format!("{p}/settle_time_s"),
@@ -1122,12 +1124,12 @@ impl Cycle {
             c.range(
                 format!("{q}/acceleration_m_s2"),
                 pre.acceleration_m_s2,
-                Bound::positive(10.0),
+                ACCELERATION,
             ),
             c.range(
                 format!("{q}/deceleration_m_s2"),
                 pre.deceleration_m_s2,
-                Bound::positive(10.0),
+                ACCELERATION,
             ),
             c.range(
                 format!("{q}/distance_m"),
@@ -1144,7 +1146,7 @@ impl Cycle {
                     format!("{q}/distance_m"),
                     Code::Inconsistent,
                     format!(
-                        "must be at least {min_distance:.3} m to reach {q}/speed_kmh and stop, got {}",
+                        "must be at least {min_distance:.3} m to reach the pre-cycle's speed_kmh at its acceleration_m_s2 and stop at its deceleration_m_s2, got {}",
                         pre.distance_m
                     ),
                 );
@@ -1193,6 +1195,9 @@ impl Controller {
         );
     }
 }
+
+/// Range of a cycle's acceleration or deceleration (0.001 g to 1 g).
+const ACCELERATION: Bound = Bound::closed(0.01, 10.0);
 
 /// Range of a proportional gain.
 pub const P_GAIN: Bound = Bound::closed(1e-3, 1000.0);

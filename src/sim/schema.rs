@@ -17,12 +17,33 @@ use super::validate::{Bound, Checker, FieldError, ValidationErrors};
 #[derive(OpenApi)]
 #[openapi(components(schemas(
     SimulateRequest,
+    super::request::SimulationResult,
     ScenarioSpec,
     super::scenario::Scenario,
+    super::rig::WheelCurveRequest,
+    super::rig::WheelCurve,
+    super::presets::Catalog,
+    super::run::Progress,
+    crate::study::StudySpec,
+    crate::study::CaseResult,
+    crate::study::report::StudyReport,
     ValidationErrors,
     FieldError
 )))]
 struct Contract;
+
+/// The committed schema files: (file name under `openapi/schemas/`, root component).
+pub const FILES: [(&str, &str); 9] = [
+    ("simulate-request.json", "SimulateRequest"),
+    ("simulation-result.json", "SimulationResult"),
+    ("scenario.json", "Scenario"),
+    ("study-spec.json", "StudySpec"),
+    ("study-report.json", "StudyReport"),
+    ("wheel-curve-request.json", "WheelCurveRequest"),
+    ("wheel-curve.json", "WheelCurve"),
+    ("presets.json", "Catalog"),
+    ("validation-errors.json", "ValidationErrors"),
+];
 
 /// Every schema of the contract by name (OpenAPI `components/schemas`), ranges included.
 pub fn components() -> Value {
@@ -67,7 +88,12 @@ pub fn components() -> Value {
 /// A standalone JSON Schema (draft 2020-12) of the named component, with its dependencies in
 /// `$defs`.
 pub fn json_schema(root: &str) -> Value {
-    let mut defs = components();
+    json_schema_of(components(), root)
+}
+
+/// [`json_schema`] from components already built.
+pub fn json_schema_of(components: Value, root: &str) -> Value {
+    let mut defs = reachable(&components, root);
     rewrite_refs(&mut defs);
     json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -75,6 +101,34 @@ pub fn json_schema(root: &str) -> Value {
         "$ref": format!("#/$defs/{root}"),
         "$defs": defs,
     })
+}
+
+/// The components `root` refers to, directly or not, itself included.
+fn reachable(components: &Value, root: &str) -> Value {
+    let mut seen = serde_json::Map::new();
+    let mut todo = vec![root.to_owned()];
+    while let Some(name) = todo.pop() {
+        if seen.contains_key(&name) {
+            continue;
+        }
+        let schema = components[&name].clone();
+        collect_refs(&schema, &mut todo);
+        seen.insert(name, schema);
+    }
+    Value::Object(seen)
+}
+
+fn collect_refs(v: &Value, out: &mut Vec<String>) {
+    match v {
+        Value::Object(map) => {
+            if let Some(name) = referenced(v) {
+                out.push(name);
+            }
+            map.values().for_each(|x| collect_refs(x, out));
+        }
+        Value::Array(items) => items.iter().for_each(|x| collect_refs(x, out)),
+        _ => {}
+    }
 }
 
 fn rewrite_refs(v: &mut Value) {
@@ -114,12 +168,8 @@ fn set_range(schemas: &mut Value, root: &str, pointer: &str, bound: Bound) {
             continue;
         }
         if i + 1 == segments.len() {
-            for name in [owner.clone(), format!("{owner}Patch")] {
-                if let Some(field) = schemas
-                    .get_mut(&name)
-                    .and_then(|s| s.get_mut("properties"))
-                    .and_then(|p| p.get_mut(*seg))
-                {
+            for object in objects_of(schemas, &owner) {
+                if let Some(field) = object.get_mut("properties").and_then(|p| p.get_mut(*seg)) {
                     write_bound(field, bound);
                 }
             }
@@ -127,6 +177,28 @@ fn set_range(schemas: &mut Value, root: &str, pointer: &str, bound: Bound) {
         }
         schema = schema["properties"][*seg].clone();
     }
+}
+
+/// The object schemas that hold the fields of part `owner`: the part itself, its patch, and the
+/// patch inlined in a `PartSpec_*_{owner}Patch` (a preset name or a patch).
+fn objects_of<'a>(schemas: &'a mut Value, owner: &str) -> Vec<&'a mut Value> {
+    let patch = format!("{owner}Patch");
+    let part_spec = format!("_{patch}");
+    let mut out = Vec::new();
+    for (name, schema) in schemas.as_object_mut().expect("components are an object") {
+        if *name == owner || *name == patch {
+            out.push(schema);
+        } else if name.starts_with("PartSpec_") && name.ends_with(&part_spec) {
+            if let Some(variants) = schema.get_mut("oneOf").and_then(Value::as_array_mut) {
+                out.extend(
+                    variants
+                        .iter_mut()
+                        .filter(|v| v.get("properties").is_some()),
+                );
+            }
+        }
+    }
+    out
 }
 
 fn write_bound(field: &mut Value, b: Bound) {

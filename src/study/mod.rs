@@ -94,7 +94,7 @@ pub struct Case {
 
 /// The result of one case: its labels, what the calibration found, and the outcome (without
 /// its series).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct CaseResult {
     /// Position of the case in the study's list of cases (0-based).
     pub case_index: usize,
@@ -121,7 +121,7 @@ pub struct CaseResult {
 
 /// What a study run returns: the finished cases, in case order, and whether it was cancelled
 /// (then only the cases finished by then are there).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct StudyRun {
     pub results: Vec<CaseResult>,
     pub cancelled: bool,

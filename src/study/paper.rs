@@ -64,7 +64,7 @@ pub struct KnownDifference {
 
 /// A published figure tilth is known not to reproduce within the tolerance, with the reason and
 /// the bound tilth's value must stay within: a drift beyond it, or a sign flip, is a miss.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AcceptedDifference {
     /// The comparison row's statement.
@@ -225,7 +225,7 @@ pub fn published_success(
 }
 
 /// A cell whose success flag differs from the paper's.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct CellDifference {
     pub robot: String,
     pub soil: String,
@@ -267,7 +267,7 @@ pub fn matrix_differences(p: &PaperResults, results: &[CaseResult]) -> Vec<CellD
 }
 
 /// How a published figure compares.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
     /// Within VALIDATION.md's tolerance.
@@ -279,7 +279,7 @@ pub enum Verdict {
 }
 
 /// One published figure beside tilth's.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ComparisonRow {
     pub statement: String,
     pub published: String,
@@ -353,10 +353,21 @@ fn claim_row(statement: String, published: &str, tilth: String, holds: bool) -> 
     }
 }
 
+/// A text with the robots' preset names (`rwd1`) written as the study writes them (`RWD1`).
+fn robot_labels(text: &str) -> String {
+    let mut out = text.to_owned();
+    for &r in crate::sim::presets::RobotPreset::ALL {
+        out = out.replace(r.name(), &r.label());
+    }
+    out
+}
+
 /// Every figure of VALIDATION.md beside tilth's value, with its verdict.
 pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
     let mut rows = figures(p, results);
     for row in &mut rows {
+        row.statement = robot_labels(&row.statement);
+        row.tilth = robot_labels(&row.tilth);
         row.accepted = p
             .accepted_differences
             .iter()
@@ -376,7 +387,7 @@ pub fn compare(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
 fn figures(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRow> {
     let tt = p.tolerance.trend_percentage_points;
     let ta = p.tolerance.absolute_wh_per_km_percent;
-    let soil_word = |s: &str| s.trim_end_matches("-loam").to_owned();
+    let soil_word = |s: &str| s.trim_end_matches("_loam").to_owned();
     let mut rows = Vec::new();
 
     let diffs = matrix_differences(p, results);
@@ -644,7 +655,7 @@ fn light_case_rows(p: &PaperResults, results: &[CaseResult]) -> Vec<ComparisonRo
     };
     let label = format!(
         "{}, {:.0} cm, {} km/h",
-        l.soil.trim_end_matches("-loam"),
+        l.soil.trim_end_matches("_loam"),
         100.0 * l.depth_m,
         l.speed_kmh
     );

@@ -13,7 +13,7 @@ fn consumption(c: &CaseResult) -> Option<f64> {
 }
 
 /// One cell of a success matrix.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Cell {
     pub success: bool,
     /// Why the case failed; `null` for a success.
@@ -25,7 +25,7 @@ pub struct Cell {
 }
 
 /// Success matrix of one robot on one soil: rows = depths, columns = speeds.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Matrix {
     pub robot: String,
     pub soil: String,
@@ -39,7 +39,7 @@ pub struct Matrix {
 
 /// Box-plot statistics of the energy consumption [Wh/km] over the successful cases of one robot
 /// on one soil. Quartiles by linear interpolation between order statistics.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct BoxStats {
     pub robot: String,
     pub soil: String,
@@ -54,7 +54,7 @@ pub struct BoxStats {
 }
 
 /// A factor of a study grid, named with the unit of its values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Factor {
     /// Tine depth [m].
@@ -65,7 +65,7 @@ pub enum Factor {
 
 /// An average change of Wh/km between two values of one factor, over the pairs of cases that
 /// differ only in that factor and both succeed.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Trend {
     pub factor: Factor,
     /// Soil the average is over (`None`: both soils).
@@ -80,7 +80,7 @@ pub struct Trend {
 
 /// The average change of Wh/km from one soil to another, over the robot/depth/speed pairs that
 /// succeed on both.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct SoilTrend {
     pub from: String,
     pub to: String,
@@ -108,7 +108,7 @@ pub fn soil_trends(results: &[CaseResult]) -> Vec<SoilTrend> {
 }
 
 /// kWh/ha and hectares-per-charge ranges over the successful cases of a soil.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Range {
     pub soil: String,
     pub energy_consumption_min_kwh_per_ha: f64,
@@ -487,7 +487,7 @@ pub fn ranges_markdown(r: &[Range]) -> String {
 
 /// A study's findings, assembled from its case results: what `tilth study` prints and what
 /// the job service serves for a study.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct StudyReport {
     /// Cases the report is over.
     pub cases: usize,
@@ -505,7 +505,7 @@ pub struct StudyReport {
 }
 
 /// A study beside the paper's published figures.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct PaperComparison {
     pub source: String,
     pub rows: Vec<ComparisonRow>,
