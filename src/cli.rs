@@ -48,6 +48,64 @@ enum Command {
     Presets(PresetsArgs),
     /// Run a study: the paper's 120 calibrated cases, or a grid of your own.
     Study(StudyArgs),
+    /// Plan a whole field: energy, charges, hours and robots, and where each robot charges.
+    #[command(allow_negative_numbers = true)]
+    Field {
+        /// Field plan request (JSON, `field::FieldPlanRequest`); the flags below override it.
+        #[arg(long)]
+        request: Option<PathBuf>,
+        /// The field: a GeoJSON Polygon, MultiPolygon, Feature or FeatureCollection.
+        #[arg(long)]
+        boundary: Option<PathBuf>,
+        /// Coordinates of the boundary and depot: wgs84 (lon, lat; default) or local_m.
+        #[arg(long)]
+        crs: Option<String>,
+        /// Robot preset: rwd1, rwd2, fwd1, fwd2, awd.
+        #[arg(long)]
+        robot: Option<String>,
+        /// Soil preset: sandy_loam, clayey_loam.
+        #[arg(long)]
+        soil: Option<String>,
+        /// Actual average tine depth to work at [m].
+        #[arg(long)]
+        tine_depth_m: Option<f64>,
+        /// Working speed [km/h] or `auto`.
+        #[arg(long)]
+        speed_kmh: Option<String>,
+        /// What `--speed-kmh auto` minimises: energy, time or robots.
+        #[arg(long)]
+        objective: Option<String>,
+        #[arg(long)]
+        headland_passes: Option<u32>,
+        /// Swath bearing [deg clockwise from north] or `auto`.
+        #[arg(long)]
+        swath_angle_deg: Option<String>,
+        #[arg(long)]
+        turning_radius_m: Option<f64>,
+        /// Depot as `X,Y` (in the boundary's coordinates).
+        #[arg(long)]
+        depot: Option<String>,
+        #[arg(long)]
+        reserve_state_of_charge: Option<f64>,
+        #[arg(long, conflicts_with = "swap_time_min")]
+        charger_power_kw: Option<f64>,
+        #[arg(long)]
+        swap_time_min: Option<f64>,
+        /// Number of robots.
+        #[arg(long, conflicts_with = "deadline_days")]
+        robots: Option<u32>,
+        /// Finish within this many days (with `--working-hours-per-day`): the smallest fleet.
+        #[arg(long, requires = "working_hours_per_day")]
+        deadline_days: Option<f64>,
+        #[arg(long)]
+        working_hours_per_day: Option<f64>,
+        /// Print the whole plan as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write the plan's GeoJSON FeatureCollection to this file.
+        #[arg(long)]
+        geojson: Option<PathBuf>,
+    },
 }
 
 #[derive(Args)]
@@ -186,6 +244,7 @@ pub fn main() -> ExitCode {
         Command::Wheel(a) => wheel(a),
         Command::Presets(a) => list_presets(a),
         Command::Study(a) => study(a),
+        c @ Command::Field { .. } => field(c),
     };
     match result {
         Ok(code) => code,
@@ -677,6 +736,129 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         print!("{md}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `tilth field`: the request from the file and flags, the plan through the core, the summary.
+fn field(command: Command) -> Result<ExitCode, Failure> {
+    use crate::field::{self, FieldPlanRequest, request::boundary_from_geojson};
+    let Command::Field {
+        request,
+        boundary,
+        crs,
+        robot,
+        soil,
+        tine_depth_m,
+        speed_kmh,
+        objective,
+        headland_passes,
+        swath_angle_deg,
+        turning_radius_m,
+        depot,
+        reserve_state_of_charge,
+        charger_power_kw,
+        swap_time_min,
+        robots,
+        deadline_days,
+        working_hours_per_day,
+        json,
+        geojson,
+    } = command
+    else {
+        unreachable!("called for `field` only")
+    };
+    let read = |p: &Path| -> Result<Value, Failure> {
+        let text =
+            std::fs::read_to_string(p).map_err(|e| Failure(format!("{}: {e}", p.display()), 2))?;
+        serde_json::from_str(&text).map_err(|e| Failure(format!("{}: {e}", p.display()), 2))
+    };
+    let mut r = match &request {
+        Some(p) => read(p)?,
+        None => json!({}),
+    };
+    if let Some(p) = &boundary {
+        let b = boundary_from_geojson(&read(p)?)
+            .map_err(|e| Failure(format!("{}: {e}", p.display()), 2))?;
+        r["boundary"] = serde_json::to_value(b)?;
+    }
+    let number_or_word = |t: &str| t.parse::<f64>().map_or(json!(t), |v| json!(v));
+    let mut set = |key: &str, v: Option<Value>| {
+        if let Some(v) = v {
+            r[key] = v;
+        }
+    };
+    set("crs", crs.map(|c| json!(c)));
+    set("target_depth_m", tine_depth_m.map(|v| json!(v)));
+    set("speed_kmh", speed_kmh.as_deref().map(number_or_word));
+    set("headland_passes", headland_passes.map(|v| json!(v)));
+    set(
+        "swath_angle_deg",
+        swath_angle_deg.as_deref().map(number_or_word),
+    );
+    set("turning_radius_m", turning_radius_m.map(|v| json!(v)));
+    set(
+        "reserve_state_of_charge",
+        reserve_state_of_charge.map(|v| json!(v)),
+    );
+    set("robots", robots.map(|v| json!(v)));
+    if let Some(d) = &depot {
+        let xy: Vec<f64> = d
+            .split(',')
+            .map(|t| t.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| Failure(format!("--depot: expected X,Y, got \"{d}\""), 2))?;
+        r["depot"] = json!({"type": "Point", "coordinates": xy});
+    }
+    if let Some(kw) = charger_power_kw {
+        r["charging"] = json!({"charger_power_kw": kw});
+    }
+    if let Some(min) = swap_time_min {
+        r["charging"] = json!({"swap_time_min": min});
+    }
+    if let (Some(days), Some(hours)) = (deadline_days, working_hours_per_day) {
+        r["deadline"] = json!({"days": days, "working_hours_per_day": hours});
+    }
+    if let Some(o) = objective {
+        r["speed_search"]["objective"] = json!(o);
+    }
+    if r.get("scenario").is_none() {
+        r["scenario"] = json!({});
+    }
+    if let Some(robot) = robot {
+        r["scenario"]["robot"] = json!(robot);
+    }
+    if let Some(soil) = soil {
+        r["scenario"]["soil"] = json!(soil);
+    }
+    let valid = FieldPlanRequest::from_json(&r)
+        .and_then(|q| q.validate())
+        .map_err(invalid)?;
+    let started = Instant::now();
+    let plan = match field::plan(&valid, &mut field::Execute, &mut |_| sim::Flow::Continue) {
+        Ok(p) => p,
+        Err(e @ field::PlanError::Infeasible(_)) => {
+            eprintln!("tilth: {e}");
+            return Ok(ExitCode::from(3));
+        }
+        Err(e) => return Err(Failure(e.to_string(), 1)),
+    };
+    if let Some(p) = &geojson {
+        std::fs::write(p, serde_json::to_string_pretty(&plan.geojson)?)
+            .map_err(|e| Failure(format!("{}: {e}", p.display()), 1))?;
+    }
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &json!({"plan": plan, "run": {"wall_time_s": started.elapsed().as_secs_f64()}})
+            )?
+        );
+    } else {
+        print!("{}", plan.summary.to_text());
+        for line in &plan.approximations {
+            println!("approximation: {line}");
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

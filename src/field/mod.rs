@@ -535,3 +535,68 @@ fn features(valid: &ValidFieldPlan, legs: &[Leg]) -> FeatureCollection {
         features,
     }
 }
+
+impl Summary {
+    /// The summary as lines for people.
+    pub fn to_text(&self) -> String {
+        let e = &self.energy;
+        let h = &self.hours;
+        let mut s = String::new();
+        let mut line = |t: String| {
+            s.push_str(&t);
+            s.push('\n');
+        };
+        line(format!(
+            "field {:.2} ha ({:.2} ha inside {} headland passes), worked {:.2} ha (overlap {:+.3} ha)",
+            self.field_area_ha,
+            self.workable_area_ha,
+            self.headland_passes,
+            self.worked_area_ha,
+            self.overlap_ha
+        ));
+        line(format!(
+            "{} swaths at {:.1}° of {:.2} m at {} km/h, {} turns, {} robot(s), {} charge(s)",
+            self.swaths,
+            self.swath_angle_deg,
+            self.working_width_m,
+            self.working_speed_kmh,
+            self.turns,
+            self.robots,
+            self.charges
+        ));
+        line(format!(
+            "distance km: working {:.2}, turning {:.2}, transport {:.2}",
+            self.working_distance_km, self.turning_distance_km, self.transport_distance_km
+        ));
+        line(format!(
+            "energy kWh: working {:.2}, swath ends {:.2}, turning {:.2}, transport {:.2}, total {:.2} ({:.2} kWh/ha)",
+            e.working_kwh,
+            e.swath_ends_kwh,
+            e.turning_kwh,
+            e.transport_kwh,
+            e.total_kwh,
+            self.energy_kwh_per_ha
+        ));
+        line(format!(
+            "hours: working {:.2}, turning {:.2}, transport {:.2}, charging {:.2}, total {:.2} robot-h",
+            h.working_h, h.turning_h, h.transport_h, h.charging_h, h.total_h
+        ));
+        line(format!(
+            "finish {:.2} h; {:.2} ha per charge (pack {:.2} kWh); field capacity {:.3} ha/h; field efficiency {:.1} %",
+            self.finish_h,
+            self.area_per_charge_ha,
+            self.pack_energy_kwh,
+            self.effective_field_capacity_ha_per_h,
+            100.0 * self.field_efficiency
+        ));
+        match self.deadline_met {
+            Some(true) => line(format!("deadline met with {} robot(s)", self.robots)),
+            Some(false) => line(format!(
+                "deadline NOT met even with {} robots (the most tried)",
+                self.robots
+            )),
+            None => {}
+        }
+        s
+    }
+}

@@ -627,3 +627,46 @@ pub(crate) fn polygon_errors(polygon: &Polygon<f64>, pointer: &str, c: &mut Chec
         }
     }
 }
+
+/// The boundary of a GeoJSON document: a `Polygon` or `MultiPolygon` geometry, a `Feature`
+/// with one, or a `FeatureCollection` whose polygon features together make the field.
+pub fn boundary_from_geojson(doc: &serde_json::Value) -> Result<Boundary, FieldError> {
+    let kind = doc.get("type").and_then(|t| t.as_str()).unwrap_or("");
+    match kind {
+        "Polygon" | "MultiPolygon" => crate::sim::validate::parse(doc),
+        "Feature" => boundary_from_geojson(doc.get("geometry").unwrap_or(&serde_json::Value::Null))
+            .map_err(|e| e.under("/geometry")),
+        "FeatureCollection" => {
+            let mut polygons = Vec::new();
+            let features = doc
+                .get("features")
+                .and_then(|f| f.as_array())
+                .cloned()
+                .unwrap_or_default();
+            for (i, f) in features.iter().enumerate() {
+                match boundary_from_geojson(f).map_err(|e| e.under(&format!("/features/{i}")))? {
+                    Boundary::Polygon { coordinates } => polygons.push(coordinates),
+                    Boundary::MultiPolygon { coordinates } => polygons.extend(coordinates),
+                }
+            }
+            match polygons.len() {
+                0 => Err(FieldError::new(
+                    "/features",
+                    Code::Required,
+                    "has no Polygon or MultiPolygon feature",
+                )),
+                1 => Ok(Boundary::Polygon {
+                    coordinates: polygons.pop().expect("one"),
+                }),
+                _ => Ok(Boundary::MultiPolygon {
+                    coordinates: polygons,
+                }),
+            }
+        }
+        other => Err(FieldError::new(
+            "/type",
+            Code::UnknownValue,
+            format!("is \"{other}\"; expected Polygon, MultiPolygon, Feature or FeatureCollection"),
+        )),
+    }
+}
