@@ -730,3 +730,32 @@ fn real_simulations_cost_a_small_field() {
     assert_eq!((sim.misses, sim.hits), (6, 6));
     assert_eq!(again, p);
 }
+
+/// The fast estimate `"auto"` uses counts the same pieces and length as the clipped swaths.
+#[test]
+fn angle_estimate_agrees_with_the_clipped_swaths() {
+    let rings = json!([
+        [
+            [0, 0],
+            [120, 0],
+            [120, 40],
+            [40, 40],
+            [40, 150],
+            [0, 150],
+            [0, 0]
+        ],
+        [[10, 10], [25, 10], [25, 25], [10, 25], [10, 10]]
+    ]);
+    let v = request(rings, json!({})).validate().unwrap();
+    let inner = field::geometry::inset(&v.field, 2.6);
+    for bearing in [0.0, 17.0, 45.0, 90.0, 150.0] {
+        let s = field::geometry::swaths(&inner, bearing, 1.3);
+        let (n, l) = field::geometry::swath_count_and_length(&inner, bearing, 1.3);
+        let clipped: f64 = s.iter().map(|x| x.length_m()).sum();
+        assert_eq!(n, s.len(), "{bearing}°");
+        assert!(
+            close(l, clipped, 1e-3 * clipped),
+            "{bearing}°: {l} vs {clipped}"
+        );
+    }
+}

@@ -330,34 +330,9 @@ pub fn axes(bearing_deg: f64) -> ((f64, f64), (f64, f64)) {
 /// area and its holes (a non-convex area gives a row in several pieces).
 pub fn swaths(inner: &MultiPolygon<f64>, bearing_deg: f64, width_m: f64) -> Vec<Swath> {
     let (along, across) = axes(bearing_deg);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let (mut alo, mut ahi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for p in &inner.0 {
-        for q in p.exterior().coords() {
-            let v = q.x * across.0 + q.y * across.1;
-            let u = q.x * along.0 + q.y * along.1;
-            lo = lo.min(v);
-            hi = hi.max(v);
-            alo = alo.min(u);
-            ahi = ahi.max(u);
-        }
-    }
-    if !(hi > lo) {
+    let Some((offsets, alo, ahi)) = row_offsets(inner, bearing_deg, width_m) else {
         return Vec::new();
-    }
-    let span = hi - lo;
-    let rows = ((span / width_m) - 1e-9).ceil().max(1.0) as usize;
-    let offsets: Vec<f64> = (0..rows)
-        .map(|i| {
-            if rows == 1 {
-                lo + span / 2.0
-            } else if i + 1 == rows {
-                hi - width_m / 2.0
-            } else {
-                lo + width_m / 2.0 + i as f64 * width_m
-            }
-        })
-        .collect();
+    };
     let point = |u: f64, v: f64| Coord {
         x: u * along.0 + v * across.0,
         y: u * along.1 + v * across.1,
@@ -400,6 +375,92 @@ pub fn swaths(inner: &MultiPolygon<f64>, bearing_deg: f64, width_m: f64) -> Vec<
     }
     out.sort_by(|a, b| a.row.cmp(&b.row).then(a.from_m.total_cmp(&b.from_m)));
     out
+}
+
+/// The row offsets across the swath direction, and the extent along it, of `inner`.
+fn row_offsets(
+    inner: &MultiPolygon<f64>,
+    bearing_deg: f64,
+    width_m: f64,
+) -> Option<(Vec<f64>, f64, f64)> {
+    let (along, across) = axes(bearing_deg);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut alo, mut ahi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in &inner.0 {
+        for q in p.exterior().coords() {
+            let v = q.x * across.0 + q.y * across.1;
+            let u = q.x * along.0 + q.y * along.1;
+            lo = lo.min(v);
+            hi = hi.max(v);
+            alo = alo.min(u);
+            ahi = ahi.max(u);
+        }
+    }
+    if !(hi > lo) {
+        return None;
+    }
+    let span = hi - lo;
+    let rows = ((span / width_m) - 1e-9).ceil().max(1.0) as usize;
+    let offsets = (0..rows)
+        .map(|i| {
+            if rows == 1 {
+                lo + span / 2.0
+            } else if i + 1 == rows {
+                hi - width_m / 2.0
+            } else {
+                lo + width_m / 2.0 + i as f64 * width_m
+            }
+        })
+        .collect();
+    Some((offsets, alo, ahi))
+}
+
+/// The number of swath pieces and their total length [m] at `bearing_deg`, by the even–odd
+/// crossing rule on every ring (what [`swaths`] clips, without building the pieces; pieces
+/// shorter than [`MIN_SWATH_M`] are left out the same way). Fast enough to try many bearings.
+pub fn swath_count_and_length(
+    inner: &MultiPolygon<f64>,
+    bearing_deg: f64,
+    width_m: f64,
+) -> (usize, f64) {
+    let (along, across) = axes(bearing_deg);
+    let Some((offsets, _, _)) = row_offsets(inner, bearing_deg, width_m) else {
+        return (0, 0.0);
+    };
+    // Every edge in (u, v): along and across the swaths.
+    let mut edges = Vec::new();
+    for p in &inner.0 {
+        for ring in std::iter::once(p.exterior()).chain(p.interiors()) {
+            for l in ring.lines() {
+                let uv = |c: Coord| {
+                    (
+                        c.x * along.0 + c.y * along.1,
+                        c.x * across.0 + c.y * across.1,
+                    )
+                };
+                edges.push((uv(l.start), uv(l.end)));
+            }
+        }
+    }
+    let (mut count, mut length) = (0, 0.0);
+    let mut crossings = Vec::new();
+    for &v in &offsets {
+        crossings.clear();
+        for &((u0, v0), (u1, v1)) in &edges {
+            if (v0 <= v) != (v1 <= v) {
+                crossings.push(u0 + (v - v0) / (v1 - v0) * (u1 - u0));
+            }
+        }
+        crossings.sort_by(f64::total_cmp);
+        for pair in crossings.chunks_exact(2) {
+            let l = pair[1] - pair[0];
+            if l >= MIN_SWATH_M {
+                count += 1;
+                length += l;
+            }
+        }
+    }
+    (count, length)
 }
 
 /// The bearings `"auto"` tries: every 5° and the direction of each of the ten longest edges of

@@ -365,10 +365,9 @@ fn choose_bearing(valid: &ValidFieldPlan, layout: &Layout, costs: &Costs) -> f64
     ));
     let mut best = (f64::INFINITY, 0.0);
     for b in geometry::candidate_bearings(&valid.field) {
-        let s = geometry::swaths(&layout.inner, b, w);
-        let length: f64 = s.iter().map(|x| x.length_m()).sum();
-        let t = costs.working.time_s_per_m * length
-            + s.len() as f64 * (costs.working.stop_time_s + turn);
+        let (count, length) = geometry::swath_count_and_length(&layout.inner, b, w);
+        let t =
+            costs.working.time_s_per_m * length + count as f64 * (costs.working.stop_time_s + turn);
         if t < best.0 - 1e-9 {
             best = (t, b);
         }
