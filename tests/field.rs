@@ -759,3 +759,60 @@ fn angle_estimate_agrees_with_the_clipped_swaths() {
         );
     }
 }
+
+#[test]
+fn an_observer_can_cancel_a_plan() {
+    let v = request(json!([rect(0.0, 0.0, 60.0, 80.0)]), json!({}))
+        .validate()
+        .unwrap();
+    let mut stub = Stub::new(400.0, 100.0, 1e9);
+    let mut seen = Vec::new();
+    let r = field::plan(&v, &mut stub, &mut |p: field::PlanProgress| {
+        seen.push((p.simulations_done, p.simulations_of));
+        Flow::Cancel
+    });
+    assert_eq!(r.unwrap_err(), field::PlanError::Cancelled);
+    // Cancelled after the first pair (turning) of the 6 simulations.
+    assert_eq!(seen, vec![(2, 6)]);
+    assert_eq!(stub.calls, 2);
+}
+
+#[test]
+fn the_command_line_plans_a_request_file_and_names_bad_fields() {
+    let dir = std::env::temp_dir().join(format!("tilth-field-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = serde_json::to_value(request(
+        json!([rect(0.0, 0.0, 20.0, 30.0)]),
+        json!({"headland_passes": 1}),
+    ))
+    .unwrap();
+    let path = dir.join("plan.json");
+    std::fs::write(&path, good.to_string()).unwrap();
+    let geojson = dir.join("plan.geojson");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tilth"))
+        .args(["field", "--request"])
+        .arg(&path)
+        .args(["--robots", "2", "--geojson"])
+        .arg(&geojson)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("2 robot(s)"), "{text}");
+    let fc: geojson::FeatureCollection =
+        std::fs::read_to_string(&geojson).unwrap().parse().unwrap();
+    assert!(!fc.features.is_empty());
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tilth"))
+        .args(["field", "--request"])
+        .arg(&path)
+        .args(["--headland-passes", "30"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/headland_passes"));
+    std::fs::remove_dir_all(&dir).ok();
+}
