@@ -10,10 +10,8 @@ use serde_json::{Value, json};
 use crate::sim::patch::Nullable;
 use crate::sim::presets::{RobotPreset, SoilPreset};
 use crate::sim::request::{self, GainChoice, SimulateRequest};
-use crate::sim::scenario::{
-    BatteryTable, CyclePatch, EfficiencyMap, ImplementPatch, RobotPatch, TorqueCurve,
-};
-use crate::sim::spec::{PartSpec, ScenarioSpec};
+use crate::sim::scenario::{BatteryTable, EfficiencyMap, TorqueCurve};
+use crate::sim::spec::{PartSpec, ScenarioSpec, patch_mut};
 use crate::sim::wheel_soil::Quadrature;
 use crate::sim::{self, Outcome, presets};
 
@@ -208,23 +206,6 @@ fn invalid(e: impl std::fmt::Display) -> Failure {
     Failure(e.to_string(), 2)
 }
 
-/// The robot part of a spec as a patch (a preset name becomes a patch of that preset).
-fn robot_patch(spec: &mut ScenarioSpec) -> &mut RobotPatch {
-    let patch = match spec.robot.take() {
-        Some(PartSpec::Patch(p)) => p,
-        Some(PartSpec::Preset(n)) => RobotPatch {
-            preset: Some(n),
-            ..Default::default()
-        },
-        None => RobotPatch::default(),
-    };
-    spec.robot = Some(PartSpec::Patch(patch));
-    match spec.robot.as_mut() {
-        Some(PartSpec::Patch(p)) => p,
-        _ => unreachable!("just set"),
-    }
-}
-
 /// The request the flags describe: `--request`, or `--scenario` with the default options, with
 /// the flags applied over it.
 fn run_request(a: &RunArgs) -> Result<SimulateRequest, Failure> {
@@ -235,41 +216,18 @@ fn run_request(a: &RunArgs) -> Result<SimulateRequest, Failure> {
     };
     let spec = &mut req.scenario;
     if let Some(r) = a.robot {
-        match &mut spec.robot {
-            Some(PartSpec::Patch(p)) => p.preset = Some(r),
-            part => *part = Some(PartSpec::Preset(r)),
-        }
+        patch_mut(&mut spec.robot).preset = Some(r);
     }
     if let Some(s) = a.soil {
-        match &mut spec.soil {
-            Some(PartSpec::Patch(p)) => p.preset = Some(s),
-            part => *part = Some(PartSpec::Preset(s)),
-        }
+        patch_mut(&mut spec.soil).preset = Some(s);
     }
     if a.set_depth_m.is_some() {
-        let mut implement = match spec.implement.take() {
-            Some(PartSpec::Patch(p)) => p,
-            Some(PartSpec::Preset(n)) => ImplementPatch {
-                preset: Some(n),
-                ..Default::default()
-            },
-            None => ImplementPatch::default(),
-        };
-        implement.set_depth_m = a.set_depth_m;
-        spec.implement = Some(PartSpec::Patch(implement));
+        patch_mut(&mut spec.implement).set_depth_m = a.set_depth_m;
     }
     if a.speed_kmh.is_some() || a.distance_m.is_some() {
-        let mut cycle = match spec.cycle.take() {
-            Some(PartSpec::Patch(p)) => p,
-            Some(PartSpec::Preset(n)) => CyclePatch {
-                preset: Some(n),
-                ..Default::default()
-            },
-            None => CyclePatch::default(),
-        };
+        let cycle = patch_mut(&mut spec.cycle);
         cycle.speed_kmh = a.speed_kmh.or(cycle.speed_kmh);
         cycle.distance_m = a.distance_m.or(cycle.distance_m);
-        spec.cycle = Some(PartSpec::Patch(cycle));
     }
     if a.quadrature.is_some() || a.time_step_s.is_some() {
         let numerics = spec.numerics.get_or_insert_with(Default::default);
@@ -279,7 +237,9 @@ fn run_request(a: &RunArgs) -> Result<SimulateRequest, Failure> {
     if a.motor_efficiency.is_some() || a.motor_torque_curve.is_some() {
         // The tables describe one AWD motor; the library scales them to the robot's layout.
         let drive = spec.resolve().map_err(invalid)?.scenario.robot.drive;
-        let motor = robot_patch(spec).motor.get_or_insert_with(Default::default);
+        let motor = patch_mut(&mut spec.robot)
+            .motor
+            .get_or_insert_with(Default::default);
         if let Some(p) = &a.motor_efficiency {
             motor.efficiency_map = Nullable::Set(read_typed::<EfficiencyMap>(p)?.for_layout(drive));
         }
@@ -289,7 +249,7 @@ fn run_request(a: &RunArgs) -> Result<SimulateRequest, Failure> {
     }
     if let Some(p) = &a.battery {
         let table: BatteryTable = read_typed(p)?;
-        let battery = robot_patch(spec)
+        let battery = patch_mut(&mut spec.robot)
             .battery
             .get_or_insert_with(Default::default);
         if let Some(cap) = table.capacity_ah {

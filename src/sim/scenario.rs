@@ -611,20 +611,17 @@ impl Scenario {
 
 impl Robot {
     pub(crate) fn check(&self, c: &mut Checker, p: &str) {
-        c.range(
-            format!("{p}/mass_kg"),
-            self.mass_kg,
-            Bound::positive(20_000.0),
-        );
-        c.range(
-            format!("{p}/front_weight_fraction"),
-            self.front_weight_fraction,
-            FRACTION_OPEN,
-        );
-        c.range(
-            format!("{p}/wheelbase_m"),
-            self.wheelbase_m,
-            Bound::positive(10.0),
+        c.ranges(
+            &p,
+            &[
+                ("mass_kg", self.mass_kg, Bound::positive(20_000.0)),
+                (
+                    "front_weight_fraction",
+                    self.front_weight_fraction,
+                    FRACTION_OPEN,
+                ),
+                ("wheelbase_m", self.wheelbase_m, Bound::positive(10.0)),
+            ],
         );
         let cog = c.range(
             format!("{p}/cog_height_m"),
@@ -641,40 +638,37 @@ impl Robot {
             self.wheel_radius_m,
             Bound::positive(2.0),
         );
-        c.range(
-            format!("{p}/wheel_width_m"),
-            self.wheel_width_m,
-            Bound::positive(2.0),
-        );
-        c.range(
-            format!("{p}/front_axle_inertia_kg_m2"),
-            self.front_axle_inertia_kg_m2,
-            Bound::positive(1e3),
-        );
-        c.range(
-            format!("{p}/rear_axle_inertia_kg_m2"),
-            self.rear_axle_inertia_kg_m2,
-            Bound::positive(1e3),
-        );
-        c.range(
-            format!("{p}/front_brake_fraction"),
-            self.front_brake_fraction,
-            FRACTION,
-        );
-        c.range(
-            format!("{p}/brake_force_per_weight"),
-            self.brake_force_per_weight,
-            Bound::up_to(5.0),
-        );
-        c.range(
-            format!("{p}/axle_damping_n_s_per_m"),
-            self.axle_damping_n_s_per_m,
-            Bound::up_to(1e6),
-        );
-        c.range(
-            format!("{p}/auxiliary_power_w"),
-            self.auxiliary_power_w,
-            Bound::up_to(1e5),
+        c.ranges(
+            &p,
+            &[
+                ("wheel_width_m", self.wheel_width_m, Bound::positive(2.0)),
+                (
+                    "front_axle_inertia_kg_m2",
+                    self.front_axle_inertia_kg_m2,
+                    Bound::positive(1e3),
+                ),
+                (
+                    "rear_axle_inertia_kg_m2",
+                    self.rear_axle_inertia_kg_m2,
+                    Bound::positive(1e3),
+                ),
+                ("front_brake_fraction", self.front_brake_fraction, FRACTION),
+                (
+                    "brake_force_per_weight",
+                    self.brake_force_per_weight,
+                    Bound::up_to(5.0),
+                ),
+                (
+                    "axle_damping_n_s_per_m",
+                    self.axle_damping_n_s_per_m,
+                    Bound::up_to(1e6),
+                ),
+                (
+                    "auxiliary_power_w",
+                    self.auxiliary_power_w,
+                    Bound::up_to(1e5),
+                ),
+            ],
         );
         c.range(
             format!("{p}/hitch/behind_rear_axle_m"),
@@ -786,20 +780,21 @@ impl Motor {
 
 impl Battery {
     pub(crate) fn check(&self, c: &mut Checker, p: &str) {
-        c.range(
-            format!("{p}/capacity_ah"),
-            self.capacity_ah,
-            Bound::positive(1e5),
-        );
-        c.range(
-            format!("{p}/cells_in_series"),
-            self.cells_in_series as f64,
-            Bound::closed(1.0, 1000.0),
-        );
-        c.range(
-            format!("{p}/initial_state_of_charge"),
-            self.initial_state_of_charge,
-            EFFICIENCY,
+        c.ranges(
+            &p,
+            &[
+                ("capacity_ah", self.capacity_ah, Bound::positive(1e5)),
+                (
+                    "cells_in_series",
+                    self.cells_in_series as f64,
+                    Bound::closed(1.0, 1000.0),
+                ),
+                (
+                    "initial_state_of_charge",
+                    self.initial_state_of_charge,
+                    EFFICIENCY,
+                ),
+            ],
         );
         let Some(t) = &self.table else { return };
         let q = format!("{p}/table");
@@ -846,45 +841,46 @@ impl Battery {
 
 impl Soil {
     pub(crate) fn check(&self, c: &mut Checker, p: &str) {
-        c.range(
-            format!("{p}/cohesion_pa"),
-            self.cohesion_pa,
-            Bound::up_to(1e6),
-        );
-        c.range(
-            format!("{p}/cohesive_modulus_k_c"),
-            self.cohesive_modulus_k_c,
-            Bound::up_to(1e4),
-        );
-        c.range(
-            format!("{p}/frictional_modulus_k_phi"),
-            self.frictional_modulus_k_phi,
-            Bound::up_to(1e5),
-        );
-        c.range(
-            format!("{p}/friction_angle_deg"),
-            self.friction_angle_deg,
-            Bound {
-                minimum: 0.0,
-                maximum: 89.0,
-                exclusive_minimum: true,
-                exclusive_maximum: true,
-            },
-        );
-        c.range(
-            format!("{p}/shear_deformation_modulus_m"),
-            self.shear_deformation_modulus_m,
-            Bound::positive(1.0),
-        );
-        c.range(
-            format!("{p}/unit_weight_n_per_m3"),
-            self.unit_weight_n_per_m3,
-            Bound::positive(1e5),
-        );
-        c.range(
-            format!("{p}/tine_friction_coefficient"),
-            self.tine_friction_coefficient,
-            Bound::up_to(5.0),
+        c.ranges(
+            &p,
+            &[
+                ("cohesion_pa", self.cohesion_pa, Bound::up_to(1e6)),
+                (
+                    "cohesive_modulus_k_c",
+                    self.cohesive_modulus_k_c,
+                    Bound::up_to(1e4),
+                ),
+                (
+                    "frictional_modulus_k_phi",
+                    self.frictional_modulus_k_phi,
+                    Bound::up_to(1e5),
+                ),
+                (
+                    "friction_angle_deg",
+                    self.friction_angle_deg,
+                    Bound {
+                        minimum: 0.0,
+                        maximum: 89.0,
+                        exclusive_minimum: true,
+                        exclusive_maximum: true,
+                    },
+                ),
+                (
+                    "shear_deformation_modulus_m",
+                    self.shear_deformation_modulus_m,
+                    Bound::positive(1.0),
+                ),
+                (
+                    "unit_weight_n_per_m3",
+                    self.unit_weight_n_per_m3,
+                    Bound::positive(1e5),
+                ),
+                (
+                    "tine_friction_coefficient",
+                    self.tine_friction_coefficient,
+                    Bound::up_to(5.0),
+                ),
+            ],
         );
         if self.cohesion_pa * self.cohesive_modulus_k_c
             + self.unit_weight_n_per_m3 * self.frictional_modulus_k_phi
@@ -898,113 +894,108 @@ impl Soil {
         }
         let k = &self.contact;
         let q = format!("{p}/contact");
-        c.range(
-            format!("{q}/max_stress_angle_c0"),
-            k.max_stress_angle_c0,
-            Bound::up_to(5.0),
-        );
-        c.range(
-            format!("{q}/max_stress_angle_c1"),
-            k.max_stress_angle_c1,
-            Bound::up_to(5.0),
-        );
-        c.range(
-            format!("{q}/max_stress_angle_cap"),
-            k.max_stress_angle_cap,
-            Bound::closed(0.0, 0.99),
-        );
-        c.range(
-            format!("{q}/sinkage_exponent_n0"),
-            k.sinkage_exponent_n0,
-            Bound::positive(5.0),
-        );
-        c.range(
-            format!("{q}/sinkage_exponent_n1"),
-            k.sinkage_exponent_n1,
-            Bound::up_to(5.0),
-        );
-        c.range(
-            format!("{q}/exit_angle_deg"),
-            k.exit_angle_deg,
-            Bound::closed(-30.0, 0.0),
-        );
-        c.range(
-            format!("{q}/skid_blend_width"),
-            k.skid_blend_width,
-            Bound::positive(1.0),
-        );
-        c.range(
-            format!("{q}/skid_blend_exponent"),
-            k.skid_blend_exponent,
-            Bound::positive(20.0),
+        c.ranges(
+            &q,
+            &[
+                (
+                    "max_stress_angle_c0",
+                    k.max_stress_angle_c0,
+                    Bound::up_to(5.0),
+                ),
+                (
+                    "max_stress_angle_c1",
+                    k.max_stress_angle_c1,
+                    Bound::up_to(5.0),
+                ),
+                (
+                    "max_stress_angle_cap",
+                    k.max_stress_angle_cap,
+                    Bound::closed(0.0, 0.99),
+                ),
+                (
+                    "sinkage_exponent_n0",
+                    k.sinkage_exponent_n0,
+                    Bound::positive(5.0),
+                ),
+                (
+                    "sinkage_exponent_n1",
+                    k.sinkage_exponent_n1,
+                    Bound::up_to(5.0),
+                ),
+                (
+                    "exit_angle_deg",
+                    k.exit_angle_deg,
+                    Bound::closed(-30.0, 0.0),
+                ),
+                ("skid_blend_width", k.skid_blend_width, Bound::positive(1.0)),
+                (
+                    "skid_blend_exponent",
+                    k.skid_blend_exponent,
+                    Bound::positive(20.0),
+                ),
+            ],
         );
         let m = &self.multipass;
         let q = format!("{p}/multipass");
-        c.range(
-            format!("{q}/slip_scale_k1"),
-            m.slip_scale_k1,
-            Bound::positive(10.0),
-        );
-        c.range(
-            format!("{q}/compaction_k2"),
-            m.compaction_k2,
-            Bound::closed(0.0, 0.5),
-        );
-        c.range(
-            format!("{q}/pass_increment_k3"),
-            m.pass_increment_k3,
-            Bound::closed(0.0, 0.2),
+        c.ranges(
+            &q,
+            &[
+                ("slip_scale_k1", m.slip_scale_k1, Bound::positive(10.0)),
+                ("compaction_k2", m.compaction_k2, Bound::closed(0.0, 0.5)),
+                (
+                    "pass_increment_k3",
+                    m.pass_increment_k3,
+                    Bound::closed(0.0, 0.2),
+                ),
+            ],
         );
     }
 }
 
 impl Implement {
     pub(crate) fn check(&self, c: &mut Checker, p: &str) {
-        c.range(format!("{p}/mass_kg"), self.mass_kg, Bound::positive(1e4));
-        c.range(
-            format!("{p}/pitch_inertia_kg_m2"),
-            self.pitch_inertia_kg_m2,
-            Bound::positive(1e5),
-        );
-        c.range(
-            format!("{p}/cog_behind_hitch_m"),
-            self.cog_behind_hitch_m,
-            Bound::positive(20.0),
-        );
-        c.range(
-            format!("{p}/cog_below_hitch_m"),
-            self.cog_below_hitch_m,
-            Bound::closed(-5.0, 5.0),
-        );
-        c.range(
-            format!("{p}/working_width_m"),
-            self.working_width_m,
-            Bound::positive(50.0),
-        );
-        c.range(
-            format!("{p}/wheel_radius_m"),
-            self.wheel_radius_m,
-            Bound::positive(2.0),
-        );
-        c.range(
-            format!("{p}/wheel_width_m"),
-            self.wheel_width_m,
-            Bound::positive(2.0),
-        );
-        c.range(
-            format!("{p}/wheel_inertia_kg_m2"),
-            self.wheel_inertia_kg_m2,
-            Bound::positive(1e3),
-        );
-        c.range(
-            format!("{p}/wheel_behind_hitch_m"),
-            self.wheel_behind_hitch_m,
-            Bound::positive(20.0),
-        );
-        c.range(
-            format!("{p}/wheel_damping_n_s_per_m"),
-            self.wheel_damping_n_s_per_m,
-            Bound::up_to(1e6),
+        c.ranges(
+            &p,
+            &[
+                ("mass_kg", self.mass_kg, Bound::positive(1e4)),
+                (
+                    "pitch_inertia_kg_m2",
+                    self.pitch_inertia_kg_m2,
+                    Bound::positive(1e5),
+                ),
+                (
+                    "cog_behind_hitch_m",
+                    self.cog_behind_hitch_m,
+                    Bound::positive(20.0),
+                ),
+                (
+                    "cog_below_hitch_m",
+                    self.cog_below_hitch_m,
+                    Bound::closed(-5.0, 5.0),
+                ),
+                (
+                    "working_width_m",
+                    self.working_width_m,
+                    Bound::positive(50.0),
+                ),
+                ("wheel_radius_m", self.wheel_radius_m, Bound::positive(2.0)),
+                ("wheel_width_m", self.wheel_width_m, Bound::positive(2.0)),
+                (
+                    "wheel_inertia_kg_m2",
+                    self.wheel_inertia_kg_m2,
+                    Bound::positive(1e3),
+                ),
+                (
+                    "wheel_behind_hitch_m",
+                    self.wheel_behind_hitch_m,
+                    Bound::positive(20.0),
+                ),
+                (
+                    "wheel_damping_n_s_per_m",
+                    self.wheel_damping_n_s_per_m,
+                    Bound::up_to(1e6),
+                ),
+            ],
         );
         if self.tine_rows.is_empty() || self.tine_rows.len() > MAX_TINE_ROWS {
             c.fail(
@@ -1088,30 +1079,15 @@ impl Implement {
 
 impl Cycle {
     pub(crate) fn check(&self, c: &mut Checker, p: &str) {
-        c.range(
-            format!("{p}/speed_kmh"),
-            self.speed_kmh,
-            Bound::closed(0.1, 25.0),
-        );
-        c.range(
-            format!("{p}/distance_m"),
-            self.distance_m,
-            Bound::closed(1.0, 5000.0),
-        );
-        c.range(
-            format!("{p}/acceleration_m_s2"),
-            self.acceleration_m_s2,
-            ACCELERATION,
-        );
-        c.range(
-            format!("{p}/deceleration_m_s2"),
-            self.deceleration_m_s2,
-            ACCELERATION,
-        );
-        c.range(
-            format!("{p}/settle_time_s"),
-            self.settle_time_s,
-            Bound::up_to(600.0),
+        c.ranges(
+            &p,
+            &[
+                ("speed_kmh", self.speed_kmh, Bound::closed(0.1, 25.0)),
+                ("distance_m", self.distance_m, Bound::closed(1.0, 5000.0)),
+                ("acceleration_m_s2", self.acceleration_m_s2, ACCELERATION),
+                ("deceleration_m_s2", self.deceleration_m_s2, ACCELERATION),
+                ("settle_time_s", self.settle_time_s, Bound::up_to(600.0)),
+            ],
         );
         let pre = &self.pre_cycle;
         let q = format!("{p}/pre_cycle");
@@ -1152,46 +1128,36 @@ impl Cycle {
                 );
             }
         }
-        c.range(
-            format!("{p}/main_cycle_delay_s"),
-            self.main_cycle_delay_s,
-            Bound::up_to(600.0),
-        );
-        c.range(
-            format!("{p}/end_delay_s"),
-            self.end_delay_s,
-            Bound::up_to(600.0),
-        );
-        c.range(
-            format!("{p}/time_limit_factor"),
-            self.time_limit_factor,
-            Bound::closed(1.0, 100.0),
+        c.ranges(
+            &p,
+            &[
+                (
+                    "main_cycle_delay_s",
+                    self.main_cycle_delay_s,
+                    Bound::up_to(600.0),
+                ),
+                ("end_delay_s", self.end_delay_s, Bound::up_to(600.0)),
+                (
+                    "time_limit_factor",
+                    self.time_limit_factor,
+                    Bound::closed(1.0, 100.0),
+                ),
+            ],
         );
     }
 }
 
 impl Controller {
     pub(crate) fn check(&self, c: &mut Checker, p: &str) {
-        c.range(format!("{p}/p_gain"), self.p_gain, P_GAIN);
-        c.range(
-            format!("{p}/slip_limit_front"),
-            self.slip_limit_front,
-            SLIP_LIMIT,
-        );
-        c.range(
-            format!("{p}/slip_limit_rear"),
-            self.slip_limit_rear,
-            SLIP_LIMIT,
-        );
-        c.range(
-            format!("{p}/skid_limit"),
-            self.skid_limit,
-            Bound::closed(-1.0, -1e-3),
-        );
-        c.range(
-            format!("{p}/awd_rear_bias"),
-            self.awd_rear_bias,
-            Bound::closed(1.0, 2.0),
+        c.ranges(
+            &p,
+            &[
+                ("p_gain", self.p_gain, P_GAIN),
+                ("slip_limit_front", self.slip_limit_front, SLIP_LIMIT),
+                ("slip_limit_rear", self.slip_limit_rear, SLIP_LIMIT),
+                ("skid_limit", self.skid_limit, Bound::closed(-1.0, -1e-3)),
+                ("awd_rear_bias", self.awd_rear_bias, Bound::closed(1.0, 2.0)),
+            ],
         );
     }
 }
@@ -1206,25 +1172,26 @@ const SLIP_LIMIT: Bound = Bound::closed(1e-3, 1.0);
 
 impl Numerics {
     pub(crate) fn check(&self, c: &mut Checker, p: &str) {
-        c.range(
-            format!("{p}/time_step_s"),
-            self.time_step_s,
-            Bound::closed(1e-5, 0.01),
-        );
-        c.range(
-            format!("{p}/trapezoid_points_per_degree"),
-            self.trapezoid_points_per_degree,
-            Bound::closed(0.25, 50.0),
-        );
-        c.range(
-            format!("{p}/ground_resolution_m"),
-            self.ground_resolution_m,
-            Bound::closed(1e-3, 0.1),
-        );
-        c.range(
-            format!("{p}/stall_timeout_s"),
-            self.stall_timeout_s,
-            Bound::closed(1.0, 1e5),
+        c.ranges(
+            &p,
+            &[
+                ("time_step_s", self.time_step_s, Bound::closed(1e-5, 0.01)),
+                (
+                    "trapezoid_points_per_degree",
+                    self.trapezoid_points_per_degree,
+                    Bound::closed(0.25, 50.0),
+                ),
+                (
+                    "ground_resolution_m",
+                    self.ground_resolution_m,
+                    Bound::closed(1e-3, 0.1),
+                ),
+                (
+                    "stall_timeout_s",
+                    self.stall_timeout_s,
+                    Bound::closed(1.0, 1e5),
+                ),
+            ],
         );
     }
 }

@@ -115,6 +115,7 @@ pub struct ScenarioSpec {
 /// A patch that may name the preset it starts from.
 pub trait PresetPatch<N>: Patch {
     fn preset(&self) -> Option<N>;
+    fn set_preset(&mut self, preset: N);
 }
 
 macro_rules! preset_patch {
@@ -123,8 +124,29 @@ macro_rules! preset_patch {
             fn preset(&self) -> Option<$preset> {
                 self.preset
             }
+            fn set_preset(&mut self, preset: $preset) {
+                self.preset = Some(preset);
+            }
         })*
     };
+}
+
+/// The part as a patch to edit in place: a preset name becomes a patch of that preset, an
+/// absent part an empty patch (which patches the layer underneath).
+pub fn patch_mut<N: Copy, P: PresetPatch<N>>(part: &mut Option<PartSpec<N, P>>) -> &mut P {
+    let patch = match part.take() {
+        Some(PartSpec::Patch(p)) => p,
+        Some(PartSpec::Preset(n)) => {
+            let mut p = P::default();
+            p.set_preset(n);
+            p
+        }
+        None => P::default(),
+    };
+    match part.insert(PartSpec::Patch(patch)) {
+        PartSpec::Patch(p) => p,
+        PartSpec::Preset(_) => unreachable!("a patch was just inserted"),
+    }
 }
 preset_patch!(RobotPatch => RobotPreset, SoilPatch => SoilPreset, ImplementPatch => ImplementPreset, CyclePatch => CyclePreset);
 

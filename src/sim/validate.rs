@@ -268,6 +268,13 @@ impl Checker {
         }
     }
 
+    /// Checks each `(field, value, range)` under `prefix`.
+    pub fn ranges(&mut self, prefix: &str, items: &[(&str, f64, Bound)]) {
+        for &(field, v, bound) in items {
+            self.range(format!("{prefix}/{field}"), v, bound);
+        }
+    }
+
     /// Checks a table's breakpoints: at least 2, finite, strictly increasing, not negative.
     pub fn breakpoints(&mut self, pointer: &str, v: &[f64]) -> bool {
         let reason = if v.len() < 2 {

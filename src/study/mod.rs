@@ -17,8 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::sim::calibrate::{DepthCalibration, Effort, GainSearch};
 use crate::sim::presets::{RobotPreset, SoilPreset};
 use crate::sim::request::{self, GainChoice, SimulateRequest, ValidRequest};
-use crate::sim::scenario::{CyclePatch, ImplementPatch, RobotPatch, SoilPatch};
-use crate::sim::spec::{PartSpec, ScenarioSpec};
+use crate::sim::spec::{PartSpec, ScenarioSpec, patch_mut};
 use crate::sim::validate::{Bound, Checker, Code, FieldError, ValidationErrors};
 use crate::sim::{Flow, Outcome, Progress, SimError};
 
@@ -271,43 +270,11 @@ impl Grid {
         speed: f64,
     ) -> SimulateRequest {
         let mut spec = self.overrides.clone();
-        let patch_of = |part: &Option<PartSpec<RobotPreset, RobotPatch>>| match part {
-            Some(PartSpec::Patch(p)) => p.clone(),
-            _ => RobotPatch::default(),
-        };
-        spec.robot = Some(PartSpec::Patch(RobotPatch {
-            preset: Some(robot),
-            ..patch_of(&spec.robot)
-        }));
-        let soil_patch = match &spec.soil {
-            Some(PartSpec::Patch(p)) => p.clone(),
-            _ => SoilPatch::default(),
-        };
-        spec.soil = Some(PartSpec::Patch(SoilPatch {
-            preset: Some(soil),
-            ..soil_patch
-        }));
-        let mut cycle = match &spec.cycle {
-            Some(PartSpec::Patch(p)) => p.clone(),
-            Some(PartSpec::Preset(n)) => CyclePatch {
-                preset: Some(*n),
-                ..Default::default()
-            },
-            None => CyclePatch::default(),
-        };
-        cycle.speed_kmh = Some(speed);
-        spec.cycle = Some(PartSpec::Patch(cycle));
+        patch_mut(&mut spec.robot).preset = Some(robot);
+        patch_mut(&mut spec.soil).preset = Some(soil);
+        patch_mut(&mut spec.cycle).speed_kmh = Some(speed);
         if let Some(set) = set {
-            let mut implement = match &spec.implement {
-                Some(PartSpec::Patch(p)) => p.clone(),
-                Some(PartSpec::Preset(n)) => ImplementPatch {
-                    preset: Some(*n),
-                    ..Default::default()
-                },
-                None => ImplementPatch::default(),
-            };
-            implement.set_depth_m = Some(set);
-            spec.implement = Some(PartSpec::Patch(implement));
+            patch_mut(&mut spec.implement).set_depth_m = Some(set);
         }
         SimulateRequest {
             scenario: spec,
