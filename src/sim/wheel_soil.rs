@@ -79,8 +79,8 @@ pub struct TireConstants {
 pub enum Quadrature {
     /// The reference rule: trapezoid over ⌈2·(ϑ_e[°] + 1)⌉ equally spaced points.
     Trapezoid,
-    /// Gauss–Legendre on each side of ϑ_m (the kink of the stress profile), with the endpoint
-    /// singularities removed by a square-root substitution.
+    /// Gauss–Legendre on each side of ϑ_m (the kink of the stress profile), split again where τ
+    /// meets its clamp, with the endpoint singularities removed by a square-root substitution.
     #[default]
     GaussLegendre,
 }
@@ -125,20 +125,100 @@ struct Profile {
     entry_angle: f64,
     exit_angle: f64,
     theta_m: f64,
-    /// Blend weight C_0 of the slip/skid versions (1 = pure slip).
-    c_blend: f64,
     n: f64,
     /// The stiffness prefactor K = (c·k_c + b·γ_s·k_φ)·(R/b)^n as its two factors, so that
     /// σ = (c·k_c + b·γ_s·k_φ)·(R·base/b)^n takes one power per node and none per profile.
     modulus: f64,
     radius_over_b: f64,
-    abs_slip: f64,
-    slip: f64,
-    k_v: f64,
+    /// Shear displacement j on the front (ϑ ≥ ϑ_m) and rear (ϑ < ϑ_m) side of ϑ_m.
+    shear_front: ShearForm,
+    shear_rear: ShearForm,
     sin_e: f64,
     cos_e: f64,
     sin_m: f64,
     tan_phi: f64,
+}
+
+/// The shear displacement of MODEL §4.7 on one side of ϑ_m: every version and blend of j there
+/// is j(ϑ) = p + q·ϑ + w·sin ϑ (R folded into the coefficients).
+#[derive(Debug, Clone, Copy)]
+struct ShearForm {
+    p: f64,
+    q: f64,
+    w: f64,
+}
+
+impl ShearForm {
+    #[inline]
+    fn at(&self, theta: f64, sin_t: f64) -> f64 {
+        self.p + self.q * theta + self.w * sin_t
+    }
+
+    /// (1 − c)·self + c·other.
+    fn blend(&self, other: &ShearForm, c: f64) -> ShearForm {
+        ShearForm {
+            p: (1.0 - c) * self.p + c * other.p,
+            q: (1.0 - c) * self.q + c * other.q,
+            w: (1.0 - c) * self.w + c * other.w,
+        }
+    }
+
+    /// The angles in the open interval (lo, hi) where j crosses `level`, ascending; `lo` and
+    /// `hi` are (ϑ, sin ϑ). At most two: w > 0, so j is concave wherever sin ϑ > 0 (the 1° below
+    /// ϑ = 0, where it is not, is too short to hold two).
+    fn crossings(&self, level: f64, lo: (f64, f64), hi: (f64, f64)) -> ([f64; 2], usize) {
+        let g = |theta: f64, sin_t: f64| self.at(theta, sin_t) - level;
+        let (g_lo, g_hi) = (g(lo.0, lo.1), g(hi.0, hi.1));
+        if (g_lo < 0.0) != (g_hi < 0.0) {
+            return ([self.crossing(level, (lo.0, g_lo), (hi.0, g_hi)), 0.0], 1);
+        }
+        if g_lo >= 0.0 {
+            return ([0.0; 2], 0);
+        }
+        // Both ends below the level: j rises above it only around its maximum, cos ϑ* = −q/w.
+        let c = -self.q / self.w;
+        if c.abs() < 1.0 {
+            let top = c.acos();
+            let g_top = g(top, (1.0 - c * c).sqrt());
+            if lo.0 < top && top < hi.0 && g_top > 0.0 {
+                return (
+                    [
+                        self.crossing(level, (lo.0, g_lo), (top, g_top)),
+                        self.crossing(level, (top, g_top), (hi.0, g_hi)),
+                    ],
+                    2,
+                );
+            }
+        }
+        ([0.0; 2], 0)
+    }
+
+    /// The crossing of `level` between a and b, given as (ϑ, j(ϑ) − level) with opposite signs:
+    /// Newton from the secant point, kept inside the bracket by bisection.
+    fn crossing(&self, level: f64, a: (f64, f64), b: (f64, f64)) -> f64 {
+        let a_below = a.1 < 0.0;
+        let mut theta = a.0 - a.1 * (b.0 - a.0) / (b.1 - a.1);
+        let (mut a, mut b) = (a.0, b.0);
+        for _ in 0..50 {
+            let (sin_t, cos_t) = theta.sin_cos();
+            let value = self.at(theta, sin_t) - level;
+            if (value < 0.0) == a_below {
+                a = theta;
+            } else {
+                b = theta;
+            }
+            let mut next = theta - value / (self.q + self.w * cos_t);
+            if !(next > a && next < b) {
+                next = 0.5 * (a + b);
+            }
+            let done = (next - theta).abs() < 1e-13;
+            theta = next;
+            if done {
+                break;
+            }
+        }
+        theta
+    }
 }
 
 /// Entry angle ϑ_e for a sinkage coordinate `h` < 0 (MODEL §4.2).
@@ -195,20 +275,47 @@ impl Profile {
         let radius_over_b = radius / b;
         let (sin_e, cos_e) = entry_angle.sin_cos();
         let sin_m = theta_m.sin();
-        // MODEL §4.7: K_v of the skid shear displacement.
-        let beta1 = 1.0 / (1.0 + abs_slip);
-        let k_v = beta1 * ((1.0 + abs_slip) * (sin_e - sin_m) / (entry_angle - theta_m) - 1.0);
+        // MODEL §4.7: the slip version j⁺ = R·[(ϑ_e − ϑ) − (1 − s)(sin ϑ_e − sin ϑ)] on both sides.
+        let slip_form = ShearForm {
+            p: radius * (entry_angle - (1.0 - slip) * sin_e),
+            q: -radius,
+            w: radius * (1.0 - slip),
+        };
+        // The skid version j⁻ with K_v = β₁·[(1 + |s|)(sin ϑ_e − sin ϑ_m)/(ϑ_e − ϑ_m) − 1].
+        let f = 1.0 + abs_slip;
+        let beta1 = 1.0 / f;
+        let k_v = beta1 * (f * (sin_e - sin_m) / (entry_angle - theta_m) - 1.0);
+        let a = 1.0 + k_v * f;
+        let skid_front = ShearForm {
+            p: radius * (entry_angle * a - f * sin_e),
+            q: -radius * a,
+            w: radius * f,
+        };
+        let skid_rear = ShearForm {
+            p: radius * (theta_m - f * sin_m),
+            q: -radius,
+            w: radius * f,
+        };
+        // Selection and blend by C_0 (MODEL §4.7).
+        let (shear_front, shear_rear) = if slip > 0.0 {
+            (slip_form, slip_form)
+        } else if slip >= -k.slip_tolerance {
+            (
+                skid_front.blend(&slip_form, c_blend),
+                skid_rear.blend(&slip_form, c_blend),
+            )
+        } else {
+            (skid_front, skid_rear)
+        };
         Profile {
             entry_angle,
             exit_angle,
             theta_m,
-            c_blend,
             n,
             modulus,
             radius_over_b,
-            abs_slip,
-            slip,
-            k_v,
+            shear_front,
+            shear_rear,
             sin_e,
             cos_e,
             sin_m,
@@ -230,43 +337,73 @@ impl Profile {
 
     /// Shear displacement j(ϑ) (MODEL §4.7); `sin_t` = sin ϑ.
     #[inline]
-    fn shear_displacement(&self, theta: f64, sin_t: f64, radius: f64, k: &TireConstants) -> f64 {
-        let slip_j =
-            || radius * ((self.entry_angle - theta) - (1.0 - self.slip) * (self.sin_e - sin_t));
-        let skid_j = || {
-            let f = 1.0 + self.abs_slip;
-            if theta >= self.theta_m {
-                radius
-                    * ((self.entry_angle - theta) * (1.0 + self.k_v * f) - f * (self.sin_e - sin_t))
-            } else {
-                radius * ((self.theta_m - theta) - f * (self.sin_m - sin_t))
-            }
-        };
-        if self.slip > 0.0 {
-            slip_j()
-        } else if self.slip >= -k.slip_tolerance {
-            (1.0 - self.c_blend) * skid_j() + self.c_blend * slip_j()
+    fn shear_displacement(&self, theta: f64, sin_t: f64) -> f64 {
+        if theta >= self.theta_m {
+            self.shear_front.at(theta, sin_t)
         } else {
-            skid_j()
+            self.shear_rear.at(theta, sin_t)
+        }
+    }
+
+    /// The rear-region image of ϑ < ϑ_m on the front side (MODEL §4.6).
+    #[inline]
+    fn image(&self, theta: f64) -> f64 {
+        self.entry_angle
+            - (theta - self.exit_angle) / (self.theta_m - self.exit_angle)
+                * (self.entry_angle - self.theta_m)
+    }
+
+    /// Gauss–Legendre over the front-side panel [lower, upper] ⊆ [ϑ_m, ϑ_e] and over its rear
+    /// image (the rear nodes are the images of the front ones, so both share σ). `singular`: the
+    /// panel ends at ϑ_e and uses ϑ = upper − Δ·u² (dϑ = 2Δ·u du), which removes the
+    /// (cos ϑ − cos ϑ_e)^n endpoint singularity of both stress branches.
+    fn panel(
+        &self,
+        nodes: &[(f64, f64)],
+        lower: f64,
+        upper: f64,
+        singular: bool,
+        sums: &mut Sums,
+        soil: &ContactSoil,
+    ) {
+        let width = upper - lower;
+        // Rear width per front width: the rear region maps linearly onto the front one.
+        let ratio = (self.theta_m - self.exit_angle) / (self.entry_angle - self.theta_m);
+        for chunk in nodes.chunks(BLOCK / 2) {
+            // Front nodes first, then the rear nodes of the same u.
+            let m = chunk.len();
+            let mut b = Block::new(2 * m);
+            for (i, &(u, w)) in chunk.iter().enumerate() {
+                let (theta, weight) = if singular {
+                    (upper - width * u * u, w * 2.0 * width * u)
+                } else {
+                    (lower + width * u, w * width)
+                };
+                b.theta[i] = theta;
+                b.weight[i] = weight;
+                b.theta[m + i] = self.exit_angle + (self.entry_angle - theta) * ratio;
+                b.weight[m + i] = weight * ratio;
+            }
+            for i in 0..b.len {
+                (b.sin[i], b.cos[i]) = b.theta[i].sin_cos();
+            }
+            for i in 0..m {
+                b.sigma[i] = self.stress_from_base(b.cos[i] - self.cos_e);
+                b.sigma[m + i] = b.sigma[i];
+            }
+            self.accumulate(&b, sums, soil);
         }
     }
 
     /// Adds the nodes of `block` to the five integrals of MODEL §4.8, with the shear stress
     /// τ = clamp(τ_max·(1 − e^(−j/k)), −|τ_max|, |τ_max|) and τ_max = c + σ·tan φ.
     #[allow(clippy::needless_range_loop)] // parallel arrays read clearest by index
-    fn accumulate(
-        &self,
-        block: &Block,
-        sums: &mut Sums,
-        radius: f64,
-        soil: &ContactSoil,
-        k: &TireConstants,
-    ) {
+    fn accumulate(&self, block: &Block, sums: &mut Sums, soil: &ContactSoil) {
         let n = block.len;
         let inv_k = 1.0 / soil.shear_modulus_m;
         let mut decay = [0.0; BLOCK];
         for i in 0..n {
-            let j = self.shear_displacement(block.theta[i], block.sin[i], radius, k);
+            let j = self.shear_displacement(block.theta[i], block.sin[i]);
             decay[i] = (-j * inv_k).exp();
         }
         for i in 0..n {
@@ -357,33 +494,51 @@ pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
     rule
 }
 
-/// Nodes per side of ϑ_m of the Gauss–Legendre rule.
+/// Nodes per side of ϑ_m of the Gauss–Legendre rule in the panel at ϑ_e (and its rear image at
+/// ϑ_b), which is the whole side where τ never meets its clamp.
 pub const GAUSS_NODES: usize = 6;
+/// Nodes per side in each further panel (between clamp kinks, or between a kink and ϑ_m): the
+/// integrand is smooth there and the panels are short.
+pub const GAUSS_INNER_NODES: usize = 4;
 
 /// A prepared quadrature rule for the contact integrals.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Rule {
     /// Trapezoid over ⌈points_per_degree·(ϑ_e − ϑ_b)[°]⌉ points (MODEL §4.4).
     Trapezoid { points_per_degree: f64 },
-    /// Gauss–Legendre on each side of ϑ_m in the variable u with ϑ = ϑ_end ∓ Δ·u², which
-    /// removes the (cos ϑ − cos ϑ_e)^n endpoint singularity of both stress branches.
-    Gauss { nodes: Vec<(f64, f64)> },
+    /// Gauss–Legendre on each side of ϑ_m, in panels split where τ meets its clamp: `nodes`
+    /// (on u ∈ [0, 1]) in the panel at ϑ_e, in the variable u with ϑ = ϑ_e − Δ·u², which removes
+    /// the (cos ϑ − cos ϑ_e)^n endpoint singularity of both stress branches; `inner` in the
+    /// other panels, in ϑ itself. Each rear panel is the image of a front one (MODEL §4.6).
+    Gauss {
+        nodes: Vec<(f64, f64)>,
+        inner: Vec<(f64, f64)>,
+    },
 }
 
 impl Rule {
     pub fn new(q: Quadrature, points_per_degree: f64) -> Rule {
         match q {
             Quadrature::Trapezoid => Rule::Trapezoid { points_per_degree },
-            Quadrature::GaussLegendre => Rule::gauss(GAUSS_NODES),
+            Quadrature::GaussLegendre => Rule::gauss_panels(GAUSS_NODES, GAUSS_INNER_NODES),
         }
     }
+    /// `n` nodes in every panel.
     pub fn gauss(n: usize) -> Rule {
+        Rule::gauss_panels(n, n)
+    }
+    /// `n` nodes in the panel at ϑ_e, `inner` in the others.
+    pub fn gauss_panels(n: usize, inner: usize) -> Rule {
         // Map [−1, 1] to u ∈ [0, 1].
-        Rule::Gauss {
-            nodes: gauss_legendre(n)
+        let unit = |n| {
+            gauss_legendre(n)
                 .into_iter()
                 .map(|(x, w)| (0.5 * (x + 1.0), 0.5 * w))
-                .collect(),
+                .collect()
+        };
+        Rule::Gauss {
+            nodes: unit(n),
+            inner: unit(inner),
         }
     }
 }
@@ -475,34 +630,46 @@ pub fn contact_forces(
                 for i in 0..b.len {
                     b.sigma[i] = p.stress_from_base(base[i]);
                 }
-                p.accumulate(&b, &mut sums, radius, soil, k);
+                p.accumulate(&b, &mut sums, soil);
             }
         }
-        Rule::Gauss { nodes } => {
-            let front = p.entry_angle - p.theta_m;
-            let rear = p.theta_m - p.exit_angle;
-            for chunk in nodes.chunks(BLOCK / 2) {
-                // Front nodes first, then the rear nodes of the same u.
-                let m = chunk.len();
-                let mut b = Block::new(2 * m);
-                for (i, &(u, w)) in chunk.iter().enumerate() {
-                    // Front side ϑ = ϑ_e − front·u² and rear side ϑ = ϑ_b + rear·u²
-                    // (dϑ = 2·side·u du).
-                    let u2 = u * u;
-                    b.theta[i] = p.entry_angle - front * u2;
-                    b.theta[m + i] = p.exit_angle + rear * u2;
-                    b.weight[i] = w * 2.0 * front * u;
-                    b.weight[m + i] = w * 2.0 * rear * u;
+        Rule::Gauss { nodes, inner } => {
+            // MODEL §4.8: τ has a kink where τ_max·(1 − e^(−j/k)) meets the clamp −τ_max, at
+            // j = −k·ln 2. j⁺ ≥ 0 for s > 0, so only skid and the blend have such kinks; the
+            // rule splits there, each rear kink at its image on the front side (MODEL §4.6).
+            let mut cuts = [0.0; 4];
+            let mut n_cuts = 0;
+            if slip <= 0.0 {
+                let level = -soil.shear_modulus_m * std::f64::consts::LN_2;
+                let (front, n_front) =
+                    p.shear_front
+                        .crossings(level, (p.theta_m, p.sin_m), (p.entry_angle, p.sin_e));
+                let (rear, n_rear) = p.shear_rear.crossings(
+                    level,
+                    (p.exit_angle, p.exit_angle.sin()),
+                    (p.theta_m, p.sin_m),
+                );
+                for &theta in &front[..n_front] {
+                    cuts[n_cuts] = theta;
+                    n_cuts += 1;
                 }
-                for i in 0..b.len {
-                    (b.sin[i], b.cos[i]) = b.theta[i].sin_cos();
+                for &theta in &rear[..n_rear] {
+                    cuts[n_cuts] = p.image(theta);
+                    n_cuts += 1;
                 }
-                // The rear region's image angle is the front node itself, so both share σ.
-                for i in 0..m {
-                    b.sigma[i] = p.stress_from_base(b.cos[i] - p.cos_e);
-                    b.sigma[m + i] = b.sigma[i];
+                cuts[..n_cuts].sort_by(f64::total_cmp);
+            }
+            // Panels on the front side from ϑ_e down to ϑ_m; the one at ϑ_e uses the u²
+            // substitution.
+            let mut upper = p.entry_angle;
+            for i in (0..=n_cuts).rev() {
+                let lower = if i == 0 { p.theta_m } else { cuts[i - 1] };
+                if upper > lower {
+                    let singular = i == n_cuts;
+                    let panel_nodes = if singular { nodes } else { inner };
+                    p.panel(panel_nodes, lower, upper, singular, &mut sums, soil);
                 }
-                p.accumulate(&b, &mut sums, radius, soil, k);
+                upper = lower;
             }
         }
     }
@@ -694,6 +861,29 @@ mod tests {
     }
 
     #[test]
+    fn shear_crossings_are_where_j_meets_the_level() {
+        // j = −0.1 − 0.8ϑ + sin ϑ: below the level at both ends of [0, 1.4], above it around
+        // its maximum at cos ϑ = 0.8.
+        let form = ShearForm {
+            p: -0.1,
+            q: -0.8,
+            w: 1.0,
+        };
+        let (lo, hi) = (0.0f64, 1.4f64);
+        let level = -0.1 + 0.02;
+        let (x, n) = form.crossings(level, (lo, lo.sin()), (hi, hi.sin()));
+        assert_eq!(n, 2);
+        assert!(lo < x[0] && x[0] < x[1] && x[1] < hi);
+        for t in &x[..n] {
+            assert!((form.at(*t, t.sin()) - level).abs() < 1e-14, "{t}");
+        }
+        let (x, n) = form.crossings(level, (0.5, 0.5f64.sin()), (hi, hi.sin()));
+        assert_eq!(n, 1);
+        assert!((form.at(x[0], x[0].sin()) - level).abs() < 1e-14);
+        assert_eq!(form.crossings(0.5, (lo, lo.sin()), (hi, hi.sin())).1, 0);
+    }
+
+    #[test]
     fn rotor_follows_the_equally_spaced_angles() {
         // 2000 points per degree over the largest contact arc, 90°.
         let (start, step) = (-DEG, DEG / 2000.0);
@@ -712,7 +902,7 @@ mod tests {
         let (soil, k) = clayey();
         for rule in [
             Rule::new(Quadrature::Trapezoid, 2.0),
-            Rule::gauss(GAUSS_NODES),
+            Rule::new(Quadrature::GaussLegendre, 2.0),
         ] {
             for h in [0.01, -0.001, -0.03, -0.3] {
                 for s in [-0.5, -0.05, 0.0, 0.1, 0.6] {
