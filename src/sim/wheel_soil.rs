@@ -369,6 +369,8 @@ impl Profile {
         let width = upper - lower;
         // Rear width per front width: the rear region maps linearly onto the front one.
         let ratio = (self.theta_m - self.exit_angle) / (self.entry_angle - self.theta_m);
+        let inv_k = 1.0 / soil.shear_modulus_m;
+        let level = -soil.shear_modulus_m * std::f64::consts::LN_2;
         for chunk in nodes.chunks(BLOCK / 2) {
             // Front nodes first, then the rear nodes of the same u.
             let m = chunk.len();
@@ -391,6 +393,18 @@ impl Profile {
                 b.sigma[i] = self.stress_from_base(b.cos[i] - self.cos_e);
                 b.sigma[m + i] = b.sigma[i];
             }
+            // e^(−j/k) on each side. No kink lies inside the panel, so where j is below the
+            // clamp level at one node τ = −τ_max at all of them (MODEL §4.8): the exponential
+            // is not needed, and 4 (any value above 2) gives exactly that τ.
+            for (side, form) in [(0..m, &self.shear_front), (m..2 * m, &self.shear_rear)] {
+                if form.at(b.theta[side.start], b.sin[side.start]) < level {
+                    b.decay[side].fill(4.0);
+                } else {
+                    for i in side {
+                        b.decay[i] = (-form.at(b.theta[i], b.sin[i]) * inv_k).exp();
+                    }
+                }
+            }
             self.accumulate(&b, sums, soil);
         }
     }
@@ -399,14 +413,8 @@ impl Profile {
     /// τ = clamp(τ_max·(1 − e^(−j/k)), −|τ_max|, |τ_max|) and τ_max = c + σ·tan φ.
     #[allow(clippy::needless_range_loop)] // parallel arrays read clearest by index
     fn accumulate(&self, block: &Block, sums: &mut Sums, soil: &ContactSoil) {
-        let n = block.len;
-        let inv_k = 1.0 / soil.shear_modulus_m;
-        let mut decay = [0.0; BLOCK];
-        for i in 0..n {
-            let j = self.shear_displacement(block.theta[i], block.sin[i]);
-            decay[i] = (-j * inv_k).exp();
-        }
-        for i in 0..n {
+        let decay = &block.decay;
+        for i in 0..block.len {
             let sigma = block.sigma[i];
             let tau_max = soil.cohesion_pa + sigma * self.tan_phi;
             let tau = (tau_max * (1.0 - decay[i])).clamp(-tau_max.abs(), tau_max.abs());
@@ -420,13 +428,14 @@ impl Profile {
 /// in plain loops, which is faster than one node at a time.
 const BLOCK: usize = 12;
 
-/// One block of quadrature nodes: angle ϑ, sin ϑ, cos ϑ, normal stress σ and weight.
+/// One block of quadrature nodes: angle ϑ, sin ϑ, cos ϑ, normal stress σ, e^(−j/k) and weight.
 struct Block {
     len: usize,
     theta: [f64; BLOCK],
     sin: [f64; BLOCK],
     cos: [f64; BLOCK],
     sigma: [f64; BLOCK],
+    decay: [f64; BLOCK],
     weight: [f64; BLOCK],
 }
 
@@ -439,6 +448,7 @@ impl Block {
             sin: [0.0; BLOCK],
             cos: [0.0; BLOCK],
             sigma: [0.0; BLOCK],
+            decay: [0.0; BLOCK],
             weight: [0.0; BLOCK],
         }
     }
@@ -627,8 +637,12 @@ pub fn contact_forces(
                     point.advance();
                     image.advance();
                 }
+                let inv_k = 1.0 / soil.shear_modulus_m;
                 for i in 0..b.len {
                     b.sigma[i] = p.stress_from_base(base[i]);
+                }
+                for i in 0..b.len {
+                    b.decay[i] = (-p.shear_displacement(b.theta[i], b.sin[i]) * inv_k).exp();
                 }
                 p.accumulate(&b, &mut sums, soil);
             }
