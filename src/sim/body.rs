@@ -2,8 +2,6 @@
 //! application points (§4.9), moments (§7.2, §8.2) and the hitch as the coupled 6×6 linear
 //! system of §8.3.
 
-use nalgebra::{Matrix6, Vector6};
-
 use super::kinematics::Vec2;
 use super::wheel_soil::ContactForces;
 
@@ -111,6 +109,10 @@ pub struct HitchSolution {
 impl HitchSystem {
     /// Solves the six linear equations of MODEL §8.3 for [a_x, a_z, α, α_t, H_x, H_z].
     /// `None` if the system is singular (non-physical inputs).
+    ///
+    /// The three robot equations give a_x, a_z and α in terms of the hook force:
+    /// m·a_x + H_x = F_X, m·a_z + H_z = F_Z − m·g, I_y·α + r_z·H_x − r_x·H_z = M_0; put into the
+    /// three harrow equations they leave a 3×3 system in H_x, H_z and α_t.
     pub fn solve(&self) -> Option<HitchSolution> {
         let (m, iy, mt, it) = (
             self.robot_mass,
@@ -123,33 +125,66 @@ impl HitchSystem {
             self.omega * self.omega,
             self.omega_harrow * self.omega_harrow,
         );
-        #[rustfmt::skip]
-        let a = Matrix6::new(
-            m,   0.0, 0.0,        0.0,        1.0,  0.0,
-            0.0, m,   0.0,        0.0,        0.0,  1.0,
-            0.0, 0.0, iy,         0.0,        r.z,  -r.x,
-            -mt, 0.0, -mt * r.z,  mt * q.z,   1.0,  0.0,
-            0.0, -mt, mt * r.x,   -mt * q.x,  0.0,  1.0,
-            0.0, 0.0, 0.0,        it,         -q.z, q.x,
-        );
-        let b = Vector6::new(
+        // Right-hand sides of the six equations (robot x, z, pitch; harrow x, z, pitch).
+        let b = [
             self.robot_fx,
             self.robot_fz - m * self.g,
             self.robot_moment,
             mt * (-w2 * r.x + wt2 * q.x) - self.harrow_fx,
             mt * self.g + mt * (-w2 * r.z + wt2 * q.z) - self.harrow_fz,
             self.harrow_moment,
-        );
-        let x = a.lu().solve(&b)?;
+        ];
+        // Harrow x: −m_t·a_x − m_t·r_z·α + m_t·q_z·α_t + H_x = b₃; harrow z:
+        // −m_t·a_z + m_t·r_x·α − m_t·q_x·α_t + H_z = b₄; harrow pitch: I_t·α_t − q_z·H_x + q_x·H_z = b₅.
+        let (mu, c) = (mt / m, mt / iy);
+        #[rustfmt::skip]
+        let a = [
+            [1.0 + mu + c * r.z * r.z, -c * r.x * r.z,            mt * q.z],
+            [-c * r.x * r.z,            1.0 + mu + c * r.x * r.x, -mt * q.x],
+            [-q.z,                      q.x,                      it],
+        ];
+        let rhs = [
+            b[3] + mu * b[0] + c * r.z * b[2],
+            b[4] + mu * b[1] - c * r.x * b[2],
+            b[5],
+        ];
+        let [hook_x, hook_z, alpha_harrow] = solve3(a, rhs)?;
         Some(HitchSolution {
-            a_x: x[0],
-            a_z: x[1],
-            alpha: x[2],
-            alpha_harrow: x[3],
-            hook_x: x[4],
-            hook_z: x[5],
+            a_x: (b[0] - hook_x) / m,
+            a_z: (b[1] - hook_z) / m,
+            alpha: (b[2] - r.z * hook_x + r.x * hook_z) / iy,
+            alpha_harrow,
+            hook_x,
+            hook_z,
         })
     }
+}
+
+/// Gaussian elimination with partial pivoting; `None` at a zero pivot.
+fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
+    for col in 0..3 {
+        let pivot = (col..3)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        if a[col][col] == 0.0 {
+            return None;
+        }
+        for row in col + 1..3 {
+            let f = a[row][col] / a[col][col];
+            for k in col..3 {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; 3];
+    for row in (0..3).rev() {
+        let tail: f64 = (row + 1..3).map(|k| a[row][k] * x[k]).sum();
+        x[row] = (b[row] - tail) / a[row][row];
+    }
+    Some(x)
 }
 
 #[cfg(test)]
@@ -199,6 +234,18 @@ mod tests {
         assert!((x.a_x - 1.0).abs() < 1e-9);
         assert!((x.hook_x - 200.0).abs() < 1e-9);
         assert!(x.hook_z.abs() < 1e-9 && x.alpha.abs() < 1e-12 && x.alpha_harrow.abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_singular_system_has_no_solution() {
+        // Massless harrow without inertia hanging straight below the hook: α_t is undetermined.
+        let s = HitchSystem {
+            harrow_mass: 0.0,
+            harrow_pitch_inertia: 0.0,
+            q: Vec2::new(0.0, 0.0),
+            ..system()
+        };
+        assert_eq!(s.solve(), None);
     }
 
     /// The solution satisfies Newton–Euler for both bodies written from the kinematics of
