@@ -48,8 +48,11 @@ impl AxleDrive {
             let speed = self.ratio * spin;
             let max_torque = motor.torque_curve.eval(speed.abs());
             // Regenerative share of the brake demand, limited to the motor's maximum torque.
-            let regen =
-                (brake_demand / (self.gear_efficiency * self.ratio * max_torque)).clamp(-1.0, 0.0);
+            let regen = if brake_demand == 0.0 {
+                0.0
+            } else {
+                (brake_demand / (self.gear_efficiency * self.ratio * max_torque)).clamp(-1.0, 0.0)
+            };
             let torque = max_torque * (throttle + regen);
             let power = speed * torque;
             // Guard the efficiency against extrapolation far beyond the map (MODEL §10.2).

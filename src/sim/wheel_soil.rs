@@ -211,7 +211,8 @@ impl ShearForm {
             if !(next > a && next < b) {
                 next = 0.5 * (a + b);
             }
-            let done = (next - theta).abs() < 1e-13;
+            // Newton converges quadratically: after a step of 1e-9 the error is ~1e-17.
+            let done = (next - theta).abs() < 1e-9;
             theta = next;
             if done {
                 break;
