@@ -11,7 +11,7 @@ use super::scenario::Drive;
 use super::terrain::{ExitPoint, OffGrid, Terrain};
 use super::tine::{TineAngles, TineForce, TineSoil, draft_force_with};
 use super::wheel_soil::{
-    ContactForces, TireInstance, apply_low_speed_rules, contact_forces, slip_ratio,
+    Angles, ContactForces, TireInstance, apply_low_speed_rules, contact_forces_with, slip_ratio,
 };
 
 /// Indices of the continuous state vector (MODEL §2.1) and of the energy integrals of §11.4.
@@ -141,7 +141,18 @@ fn tire(
     width: f64,
     soil: &super::wheel_soil::ContactSoil,
 ) -> ContactForces {
-    let mut f = contact_forces(h, slip, speed, radius, width, soil, &m.tire, &m.rule);
+    // The dynamics use only the sines and cosines of the application angles (MODEL §4.9).
+    let mut f = contact_forces_with(
+        h,
+        slip,
+        speed,
+        radius,
+        width,
+        soil,
+        &m.tire,
+        &m.rule,
+        Angles::SinCosOnly,
+    );
     let low_speed_factor = match instance {
         TireInstance::Front => m.drive != Drive::Fwd,
         TireInstance::Rear => m.drive == Drive::Fwd,

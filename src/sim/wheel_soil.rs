@@ -587,7 +587,7 @@ impl Rotor {
 /// Stress resultants of one tire at sinkage coordinate `h` (negative = in the soil) and slip
 /// `slip` (MODEL §4.1–4.9, without the post-processing rules of §4.10).
 /// `speed` is the robot CoG speed, used only for the low-speed scaling of the angles (§4.9).
-#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+#[allow(clippy::too_many_arguments)]
 pub fn contact_forces(
     h: f64,
     slip: f64,
@@ -597,6 +597,32 @@ pub fn contact_forces(
     soil: &ContactSoil,
     k: &TireConstants,
     rule: &Rule,
+) -> ContactForces {
+    contact_forces_with(h, slip, speed, radius, width, soil, k, rule, Angles::Full)
+}
+
+/// What [`contact_forces_with`] returns of the application angles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Angles {
+    /// ψ_σ, ψ_τ and their sines and cosines.
+    Full,
+    /// The sines and cosines (all the dynamics use); ψ_σ and ψ_τ are NaN where they lie
+    /// strictly inside the contact arc at normal speed, which saves an arctan each.
+    SinCosOnly,
+}
+
+/// [`contact_forces`] with the choice of [`Angles`].
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+pub fn contact_forces_with(
+    h: f64,
+    slip: f64,
+    speed: f64,
+    radius: f64,
+    width: f64,
+    soil: &ContactSoil,
+    k: &TireConstants,
+    rule: &Rule,
+    angles: Angles,
 ) -> ContactForces {
     // MODEL §4.1: no contact.
     if h >= 0.0 {
@@ -695,23 +721,39 @@ pub fn contact_forces(
     let f_tau_x = wr * sums.tau_cos;
     let torque_nm = wr * radius * sums.tau;
     // MODEL §4.9: single-argument arctan of a force ratio, clamped to the contact arc (NaN →
-    // ϑ_e), scaled down at low speed. Where neither the clamp nor the scaling acts, sin ψ and
-    // cos ψ follow from the ratio r itself: r/√(1 + r²) and 1/√(1 + r²).
+    // ϑ_e), scaled down at low speed. arctan is monotone, so the clamps act where the ratio r
+    // lies beyond tan ϑ_b or tan ϑ_e; between them, and where the scaling does not act, sin ψ
+    // and cos ψ follow from r itself, r/√(1 + r²) and 1/√(1 + r²), and ψ = arctan r is computed
+    // only if `angles` asks for it.
     let slow = 0.3 / 3.6;
+    let exit_sin_cos = || p.exit_angle.sin_cos();
     let application_angle = |ratio: f64| -> (f64, (f64, f64)) {
-        let angle = ratio.atan();
-        let mut psi = if angle.is_nan() {
-            p.entry_angle
-        } else {
-            angle.max(p.exit_angle).min(p.entry_angle)
-        };
         if speed < slow {
-            psi *= speed.max(0.0) / slow;
-        } else if psi == angle {
-            let cos = 1.0 / (1.0 + ratio * ratio).sqrt();
-            return (psi, (ratio * cos, cos));
+            let angle = ratio.atan();
+            let clamped = if angle.is_nan() {
+                p.entry_angle
+            } else {
+                angle.max(p.exit_angle).min(p.entry_angle)
+            };
+            let psi = clamped * speed.max(0.0) / slow;
+            return (psi, psi.sin_cos());
         }
-        (psi, psi.sin_cos())
+        if ratio.is_nan() || ratio * p.cos_e >= p.sin_e {
+            return (p.entry_angle, (p.sin_e, p.cos_e));
+        }
+        // Below ϑ_b only if r < tan ϑ_b, which needs no look when ϑ_b ≤ 0 ≤ r.
+        if ratio < 0.0 || p.exit_angle > 0.0 {
+            let (sin_b, cos_b) = exit_sin_cos();
+            if ratio * cos_b <= sin_b {
+                return (p.exit_angle, (sin_b, cos_b));
+            }
+        }
+        let cos = 1.0 / (1.0 + ratio * ratio).sqrt();
+        let psi = match angles {
+            Angles::Full => ratio.atan().max(p.exit_angle).min(p.entry_angle),
+            Angles::SinCosOnly => f64::NAN,
+        };
+        (psi, (ratio * cos, cos))
     };
     let (psi_sigma, psi_sigma_sin_cos) = application_angle(-f_sigma_x / f_sigma_z);
     let (psi_tau, psi_tau_sin_cos) = application_angle(f_tau_z / f_tau_x);
@@ -873,6 +915,36 @@ mod tests {
             blend_exponent: 3.0,
         };
         (soil, k)
+    }
+
+    #[test]
+    fn sines_and_cosines_alone_are_those_of_the_full_angles() {
+        let (soil, k) = clayey();
+        let rule = Rule::new(Quadrature::GaussLegendre, 2.0);
+        for h in [-0.001, -0.03, -0.3] {
+            for s in [-0.5, -0.1, -0.05, 0.0, 0.1, 0.6] {
+                for speed in [0.02, 2.0] {
+                    let at = |angles| {
+                        contact_forces_with(h, s, speed, 0.3175, 0.2032, &soil, &k, &rule, angles)
+                    };
+                    let (full, short) = (at(Angles::Full), at(Angles::SinCosOnly));
+                    assert_eq!(
+                        (full.psi_sigma_sin_cos, full.psi_tau_sin_cos, full.f_tau_x),
+                        (
+                            short.psi_sigma_sin_cos,
+                            short.psi_tau_sin_cos,
+                            short.f_tau_x
+                        )
+                    );
+                    for (a, b) in [
+                        (full.psi_sigma, short.psi_sigma),
+                        (full.psi_tau, short.psi_tau),
+                    ] {
+                        assert!(b.is_nan() || a == b, "h={h} s={s} v={speed}: {a} {b}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]
