@@ -13,6 +13,14 @@ pub struct BatteryModel {
     pub nominal_voltage_v: f64,
 }
 
+/// The table segments the last look-ups used, to try first at a nearby state of discharge.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BatteryHint {
+    open_circuit_voltage: usize,
+    discharge: usize,
+    charge: usize,
+}
+
 /// Battery quantities at one instant.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct BatteryState {
@@ -26,11 +34,20 @@ impl BatteryModel {
     /// NaN when the pack cannot deliver that power.
     #[inline]
     pub fn state(&self, sod: f64, power_w: f64) -> BatteryState {
-        let u = self.open_circuit_voltage.eval(sod);
+        self.state_from(sod, power_w, &mut BatteryHint::default())
+    }
+
+    /// `state`, with the table look-ups starting from `hint` (the same values).
+    #[inline]
+    pub fn state_from(&self, sod: f64, power_w: f64, hint: &mut BatteryHint) -> BatteryState {
+        let u = self
+            .open_circuit_voltage
+            .eval_from(sod, &mut hint.open_circuit_voltage);
         let r = if power_w >= 0.0 {
-            self.resistance_discharge.eval(sod)
+            self.resistance_discharge
+                .eval_from(sod, &mut hint.discharge)
         } else {
-            self.resistance_charge.eval(sod)
+            self.resistance_charge.eval_from(sod, &mut hint.charge)
         };
         let current_a = (u - (u * u - 4.0 * r * power_w).sqrt()) / (2.0 * r);
         BatteryState {

@@ -1,12 +1,13 @@
 //! The time loop (MODEL §2): every major step computes the held (discrete) quantities once from
 //! the state at t_k (§2.4–2.5), then integrates the continuous states with ode3 (§2.3).
 
+use super::battery::BatteryHint;
 use super::body::{self, AxleForces, HitchSystem};
 use super::control::{Commands, CycleReference, control_value};
 use super::kinematics::{Rotation, TineRowPose, Vec2, point_velocity, wheel_point};
 use super::model::{G, MAX_TINE_ROWS, Model, SPAWN_DEPTH_M, START_X_M, TineRowGeometry};
 use super::outcome::Sample;
-use super::powertrain::AxleState;
+use super::powertrain::{AxleState, MotorHint};
 use super::scenario::Drive;
 use super::terrain::{ExitPoint, OffGrid, Terrain};
 use super::tine::{TineAngles, TineForce, TineSoil, draft_force_with};
@@ -479,9 +480,29 @@ fn spin_rate(spin: f64, torque: f64, inertia: f64) -> f64 {
     if spin <= 0.0 && d < 0.0 { 0.0 } else { d }
 }
 
+/// Table segments the previous stage's look-ups used (motor maps, battery tables): the three
+/// stages of a step evaluate them at nearly the same speeds.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StageHints {
+    front: MotorHint,
+    rear: MotorHint,
+    battery: BatteryHint,
+}
+
 /// Continuous derivatives at a stage (MODEL §2.4): held forces, continuous motor torque, battery,
 /// distances and energy integrals.
 pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
+    derivatives_from(m, t, y, held, &mut StageHints::default())
+}
+
+/// `derivatives`, with the table look-ups starting from `hints` (the same values).
+pub fn derivatives_from(
+    m: &Model,
+    t: f64,
+    y: &State,
+    held: &Held,
+    hints: &mut StageHints,
+) -> State {
     let mut d = [0.0; ix::LEN];
     let (vx, vz, omega, omega_t) = (y[ix::VX], y[ix::VZ], y[ix::OMEGA], y[ix::HARROW_OMEGA]);
     d[ix::X] = vx;
@@ -504,7 +525,16 @@ pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
     let spin_f = y[ix::SPIN_FRONT].max(0.0);
     let spin_r = y[ix::SPIN_REAR].max(0.0);
     let spin_h = y[ix::SPIN_HARROW].max(0.0);
-    let (front, rear) = axle_states(m, y, &held.commands);
+    let cmd = &held.commands;
+    let front = m.front_drive.state_from(
+        spin_f,
+        cmd.throttle_front,
+        cmd.brake_front,
+        &mut hints.front,
+    );
+    let rear = m
+        .rear_drive
+        .state_from(spin_r, cmd.throttle_rear, cmd.brake_rear, &mut hints.rear);
     d[ix::SPIN_FRONT] = spin_rate(
         spin_f,
         front.axle_torque_nm - 2.0 * held.torque_front,
@@ -519,7 +549,7 @@ pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
 
     // MODEL §10.5: battery.
     let power = m.auxiliary_w + front.electrical_power_w + rear.electrical_power_w;
-    let b = m.battery.state(y[ix::SOD], power);
+    let b = m.battery.state_from(y[ix::SOD], power, &mut hints.battery);
     d[ix::SOD] = b.current_a / (3600.0 * m.battery.capacity_ah);
     d[ix::BATTERY_ENERGY] = b.open_circuit_voltage_v * b.current_a;
     d[ix::BATTERY_LOSS] = b.resistance_ohm * b.current_a * b.current_a;
@@ -568,9 +598,10 @@ fn stage(y: &State, k: &State, dt: f64) -> State {
 /// One ode3 (Bogacki–Shampine) step with the held quantities (MODEL §2.3).
 pub fn ode3(m: &Model, t: f64, y: &State, held: &Held) -> State {
     let h = m.h;
-    let k1 = derivatives(m, t, y, held);
-    let k2 = derivatives(m, t + 0.5 * h, &stage(y, &k1, 0.5 * h), held);
-    let k3 = derivatives(m, t + 0.75 * h, &stage(y, &k2, 0.75 * h), held);
+    let mut hints = StageHints::default();
+    let k1 = derivatives_from(m, t, y, held, &mut hints);
+    let k2 = derivatives_from(m, t + 0.5 * h, &stage(y, &k1, 0.5 * h), held, &mut hints);
+    let k3 = derivatives_from(m, t + 0.75 * h, &stage(y, &k2, 0.75 * h), held, &mut hints);
     let mut out = *y;
     for i in 0..ix::LEN {
         out[i] += h * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);

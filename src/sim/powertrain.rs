@@ -37,16 +37,37 @@ pub struct AxleState {
     pub axle_torque_nm: f64,
 }
 
+/// The motor-map segments an axle's last look-ups used, to try first at a nearby speed.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct MotorHint {
+    torque_curve: usize,
+    efficiency: (usize, usize),
+}
+
 impl AxleDrive {
     /// Axle torques at relative wheel spin `spin` for the held commands: `throttle` ∈ [0, 1] and
     /// `brake` ∈ [−1, 0] (MODEL §10.3–10.4).
     #[inline]
     pub fn state(&self, spin: f64, throttle: f64, brake: f64) -> AxleState {
+        self.state_from(spin, throttle, brake, &mut MotorHint::default())
+    }
+
+    /// `state`, with the table look-ups starting from `hint` (the same values).
+    #[inline]
+    pub fn state_from(
+        &self,
+        spin: f64,
+        throttle: f64,
+        brake: f64,
+        hint: &mut MotorHint,
+    ) -> AxleState {
         let brake_demand = brake * self.max_brake_torque_nm;
         let mut s = AxleState::default();
         if let Some(motor) = &self.motor {
             let speed = self.ratio * spin;
-            let max_torque = motor.torque_curve.eval(speed.abs());
+            let max_torque = motor
+                .torque_curve
+                .eval_from(speed.abs(), &mut hint.torque_curve);
             // Regenerative share of the brake demand, limited to the motor's maximum torque.
             let regen = if brake_demand == 0.0 {
                 0.0
@@ -58,7 +79,7 @@ impl AxleDrive {
             // Guard the efficiency against extrapolation far beyond the map (MODEL §10.2).
             let eta = motor
                 .efficiency
-                .eval(speed.abs(), torque.abs())
+                .eval_from(speed.abs(), torque.abs(), &mut hint.efficiency)
                 .clamp(0.01, 1.0);
             let (electrical, gear) = if power >= 0.0 {
                 (power / eta, self.gear_efficiency * self.ratio * torque)

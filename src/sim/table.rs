@@ -53,9 +53,21 @@ impl Breaks {
     }
 
     /// The segment `i` for `x` and the position t = (x − x_i)/(x_{i+1} − x_i) in it.
-    #[inline]
+    #[cfg(test)]
     fn locate(&self, x: f64) -> (usize, f64) {
         let i = self.segment(x);
+        (i, (x - self.x[i]) * self.inv_width[i])
+    }
+
+    /// The segment and position of `locate`, trying the segment `hint` first (one used for a nearby x) and leaving the
+    /// segment found in it: the same segment as the search finds.
+    #[inline]
+    fn locate_from(&self, x: f64, hint: &mut usize) -> (usize, f64) {
+        let last = self.x.len() - 2;
+        let h = *hint;
+        let fits = h <= last && (h == 0 || x >= self.x[h]) && (h == last || x < self.x[h + 1]);
+        let i = if fits { h } else { self.segment(x) };
+        *hint = i;
         (i, (x - self.x[i]) * self.inv_width[i])
     }
 }
@@ -78,7 +90,13 @@ impl Table1 {
 
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
-        let (i, t) = self.x.locate(x);
+        self.eval_from(x, &mut 0)
+    }
+
+    /// `eval`, trying the segment in `hint` first and leaving the one used there.
+    #[inline]
+    pub fn eval_from(&self, x: f64, hint: &mut usize) -> f64 {
+        let (i, t) = self.x.locate_from(x, hint);
         self.y[i] + t * (self.y[i + 1] - self.y[i])
     }
 
@@ -115,8 +133,14 @@ impl Table2 {
 
     #[inline]
     pub fn eval(&self, x: f64, y: f64) -> f64 {
-        let (i, tx) = self.x.locate(x);
-        let (j, ty) = self.y.locate(y);
+        self.eval_from(x, y, &mut (0, 0))
+    }
+
+    /// `eval`, trying the segments in `hint` first and leaving the ones used there.
+    #[inline]
+    pub fn eval_from(&self, x: f64, y: f64, hint: &mut (usize, usize)) -> f64 {
+        let (i, tx) = self.x.locate_from(x, &mut hint.0);
+        let (j, ty) = self.y.locate_from(y, &mut hint.1);
         let n = self.y.x.len();
         let z00 = self.z[i * n + j];
         let z01 = self.z[i * n + j + 1];
@@ -155,6 +179,25 @@ mod tests {
             assert_eq!(b.segment(v), plain, "x = {v}");
         }
         assert_eq!(b.segment(f64::NAN), 0);
+    }
+
+    #[test]
+    fn a_hint_finds_the_same_segment_as_the_search() {
+        let b = Breaks::new(vec![0.0, 75.0, 80.0, 85.0, 90.0, 200.0, 310.0]);
+        for k in -50..4000 {
+            let v = k as f64 * 0.0871;
+            for h in 0..6 {
+                let mut hint = h;
+                assert_eq!(
+                    b.locate_from(v, &mut hint),
+                    b.locate(v),
+                    "x = {v}, hint {h}"
+                );
+                assert_eq!(hint, b.segment(v));
+            }
+        }
+        let mut hint = 3;
+        assert_eq!(b.locate_from(f64::NAN, &mut hint).0, 0);
     }
 
     #[test]
