@@ -10,7 +10,7 @@ use super::outcome::Sample;
 use super::powertrain::{AxleState, MotorHint};
 use super::scenario::Drive;
 use super::terrain::{ExitPoint, OffGrid, Terrain};
-use super::tine::{TineAngles, TineForce, TineSoil, draft_force_with};
+use super::tine::{TineAngles, TineForce, TineShear, TineSoil, draft_force_with};
 use super::wheel_soil::{
     Angles, ContactForces, TireInstance, apply_low_speed_rules, contact_forces_with, slip_ratio,
 };
@@ -165,8 +165,10 @@ fn tire(
 
 /// Row-total Söhne forces: the normal tines in virgin soil below z = 0, the rut tines in the
 /// two-pass rut soil (MODEL §6.5, §8.6). Magnitudes.
+#[allow(clippy::too_many_arguments)]
 fn row_force(
     m: &Model,
+    shear: &TineShear,
     row: &TineRowGeometry,
     depth: f64,
     rut_depth: f64,
@@ -176,7 +178,7 @@ fn row_force(
 ) -> TineForce {
     let (tines, rut_tines) = (row.tines, row.rut_tines);
     let g = G;
-    let angles = TineAngles::new(angle, &m.tine_soil);
+    let angles = TineAngles::with_shear(angle, shear, m.tine_soil.tine_friction);
     let normal = draft_force_with(
         &angles,
         depth,
@@ -334,6 +336,7 @@ pub fn discrete_step(
     let mut tine_fz = [0.0; MAX_TINE_ROWS];
     let mut tine_tip_z = [0.0; MAX_TINE_ROWS];
     let (mut rows_fx, mut rows_fz, mut rows_moment) = (0.0, 0.0, 0.0);
+    let shear = TineShear::new(&m.tine_soil);
     for i in 0..m.row_count {
         let p = &rows[i];
         let g = &m.rows[i];
@@ -343,6 +346,7 @@ pub fn discrete_step(
         if vt > 0.0 {
             let f = row_force(
                 m,
+                &shear,
                 g,
                 -p.tip.z,
                 -(p.tip.z - ground.height_m),

@@ -38,23 +38,51 @@ pub struct TineAngles {
     z: f64,
 }
 
-impl TineAngles {
-    /// For the effective tine angle `angle` [rad] in `soil` (its friction angle and μ).
-    pub fn new(angle: f64, soil: &TineSoil) -> Self {
+/// The terms of Söhne's model that depend only on the soil friction angle φ (MODEL §8.5): the
+/// shear angle β = (90° − φ)/2 and what follows from it, the same for every tine and step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TineShear {
+    sin_b: f64,
+    cos_b: f64,
+    /// sin β + tan φ cos β.
+    shear_term: f64,
+    /// (cos β − tan φ sin β)/(sin β + tan φ cos β), the soil part of Z.
+    soil_ratio: f64,
+}
+
+impl TineShear {
+    pub fn new(soil: &TineSoil) -> Self {
         let phi = soil.friction_angle_rad;
-        let delta = angle;
         // Shear angle β = (90° − φ)/2.
         let beta = (std::f64::consts::FRAC_PI_2 - phi) / 2.0;
         let (sin_b, cos_b) = beta.sin_cos();
+        // tan φ = cot 2β.
+        let tan_phi = (cos_b * cos_b - sin_b * sin_b) / (2.0 * sin_b * cos_b);
+        let shear_term = sin_b + tan_phi * cos_b;
+        TineShear {
+            sin_b,
+            cos_b,
+            shear_term,
+            soil_ratio: (cos_b - tan_phi * sin_b) / shear_term,
+        }
+    }
+}
+
+impl TineAngles {
+    /// For the effective tine angle `angle` [rad] in `soil` (its friction angle and μ).
+    pub fn new(angle: f64, soil: &TineSoil) -> Self {
+        Self::with_shear(angle, &TineShear::new(soil), soil.tine_friction)
+    }
+
+    /// For the effective tine angle `angle` [rad], the soil's shear terms and tine friction μ.
+    pub fn with_shear(angle: f64, shear: &TineShear, mu: f64) -> Self {
+        let delta = angle;
+        let (sin_b, cos_b) = (shear.sin_b, shear.cos_b);
         let (sin_d, cos_d) = delta.sin_cos();
         let sin_db = sin_d * cos_b + cos_d * sin_b;
         let cos_db = cos_d * cos_b - sin_d * sin_b;
-        // tan φ = cot 2β.
-        let tan_phi = (cos_b * cos_b - sin_b * sin_b) / (2.0 * sin_b * cos_b);
-        let mu = soil.tine_friction;
         let tool_ratio = (cos_d - mu * sin_d) / (sin_d + mu * cos_d);
-        let shear_term = sin_b + tan_phi * cos_b;
-        let z = (cos_b - tan_phi * sin_b) / shear_term + tool_ratio;
+        let z = shear.soil_ratio + tool_ratio;
         TineAngles {
             sin_b,
             sin_d,
@@ -62,7 +90,7 @@ impl TineAngles {
             sin_db,
             cos_db,
             tool_ratio,
-            shear_term,
+            shear_term: shear.shear_term,
             z,
         }
     }
