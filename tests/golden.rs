@@ -7,24 +7,24 @@ use tilth::sim::request::{self, MODEL_VERSION, SimulateRequest};
 use tilth::sim::{Outcome, Unobserved};
 
 /// The model version the numbers below belong to.
-const PINNED_VERSION: &str = "2026.12.1";
+const PINNED_VERSION: &str = "2026.12.2";
 
 /// (case, Wh/km or, for a failure, its simulated time [s], mean tine depth [m]).
 const PINNED: [(&str, f64, f64); 3] = [
     (
         "rwd2 clayey 0.074 m 8 km/h",
-        634.3650492564137,
-        0.10993084201499584,
+        634.718190266471,
+        0.10997687977437018,
     ),
     (
         "awd sandy 0.114 m 10 km/h trapezoid",
-        644.9746895763661,
+        644.9746895763658,
         0.14556578546635895,
     ),
     (
         "fwd1 clayey 0.074 m 8 km/h",
-        80.32000000000001,
-        0.10868081863754585,
+        80.37,
+        0.10867784896571218,
     ),
 ];
 
