@@ -376,7 +376,7 @@ fn l_shaped_field_swaths_inside_and_coverage_within_one_percent() {
     // from the east arm cross the notch into the north arm and come in two pieces.
     let r = request(json!([ring]), json!({"swath_angle_deg": 150}));
     let v = r.validate().unwrap();
-    let inner = field::geometry::inset(&v.field, 2.6);
+    let inner = field::geometry::inset(v.field(), 2.6);
     let s = field::geometry::swaths(&inner, 150.0, 1.3);
     let rows = s.iter().map(|x| x.row).max().unwrap() + 1;
     assert!(s.len() > rows, "some rows come in two pieces");
@@ -747,7 +747,7 @@ fn angle_estimate_agrees_with_the_clipped_swaths() {
         [[10, 10], [25, 10], [25, 25], [10, 25], [10, 10]]
     ]);
     let v = request(rings, json!({})).validate().unwrap();
-    let inner = field::geometry::inset(&v.field, 2.6);
+    let inner = field::geometry::inset(v.field(), 2.6);
     for bearing in [0.0, 17.0, 45.0, 90.0, 150.0] {
         let s = field::geometry::swaths(&inner, bearing, 1.3);
         let (n, l) = field::geometry::swath_count_and_length(&inner, bearing, 1.3);
@@ -815,4 +815,24 @@ fn the_command_line_plans_a_request_file_and_names_bad_fields() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/headland_passes"));
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_request_and_plan_have_json_schemas() {
+    use utoipa::PartialSchema;
+    let request = serde_json::to_value(FieldPlanRequest::schema()).unwrap();
+    let plan = serde_json::to_value(FieldPlan::schema()).unwrap();
+    for key in [
+        "boundary",
+        "scenario",
+        "target_depth_m",
+        "speed_kmh",
+        "deadline",
+        "charging",
+    ] {
+        assert!(request["properties"].get(key).is_some(), "{key}");
+    }
+    for key in ["summary", "costs", "geojson", "approximations"] {
+        assert!(plan["properties"].get(key).is_some(), "{key}");
+    }
 }

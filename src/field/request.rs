@@ -317,19 +317,45 @@ pub enum Recharge {
 /// simulation template and every choice made explicit.
 #[derive(Debug, Clone)]
 pub struct ValidFieldPlan {
-    pub request: FieldPlanRequest,
+    pub(crate) request: FieldPlanRequest,
     /// The field in the local metric frame.
-    pub field: MultiPolygon<f64>,
+    pub(crate) field: MultiPolygon<f64>,
     /// The projection (`None` for a `local_m` request).
-    pub frame: Option<LocalFrame>,
+    pub(crate) frame: Option<LocalFrame>,
     /// The depot in the local frame.
-    pub depot: (f64, f64),
+    pub(crate) depot: (f64, f64),
     /// Working width [m], from the scenario's implement.
-    pub working_width_m: f64,
+    pub(crate) working_width_m: f64,
     /// The working speeds to try (one unless the speed is `"auto"`).
-    pub speeds_kmh: Vec<f64>,
-    pub fleet: Fleet,
-    pub recharge: Recharge,
+    pub(crate) speeds_kmh: Vec<f64>,
+    pub(crate) fleet: Fleet,
+    pub(crate) recharge: Recharge,
+}
+
+impl ValidFieldPlan {
+    /// The request as it was validated.
+    pub fn request(&self) -> &FieldPlanRequest {
+        &self.request
+    }
+    /// The field in the local metric frame [m].
+    pub fn field(&self) -> &MultiPolygon<f64> {
+        &self.field
+    }
+    /// The projection of a `wgs84` request.
+    pub fn frame(&self) -> Option<&LocalFrame> {
+        self.frame.as_ref()
+    }
+    /// The depot in the local frame [m].
+    pub fn depot(&self) -> (f64, f64) {
+        self.depot
+    }
+    pub fn working_width_m(&self) -> f64 {
+        self.working_width_m
+    }
+    /// The working speeds the plan tries [km/h].
+    pub fn speeds_kmh(&self) -> &[f64] {
+        &self.speeds_kmh
+    }
 }
 
 impl FieldPlanRequest {
