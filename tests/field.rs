@@ -836,3 +836,32 @@ fn the_request_and_plan_have_json_schemas() {
         assert!(plan["properties"].get(key).is_some(), "{key}");
     }
 }
+
+/// The documented accuracy: within the 10 km extent cap, below 60° of latitude, a projected
+/// length is within 0.1 % of the geodesic one (WGS 84, geographiclib through `geo`).
+#[test]
+fn projected_lengths_are_within_a_tenth_of_a_percent_of_geodesics() {
+    use geo::{Distance, Geodesic, Point};
+    for lat0 in [0.0, 30.0, 45.0, 60.0] {
+        let f = LocalFrame::new(10.0, lat0);
+        let corners = [
+            (-5000.0, -5000.0),
+            (5000.0, 5000.0),
+            (-5000.0, 5000.0),
+            (5000.0, -5000.0),
+        ];
+        for (a, b) in [
+            (corners[0], corners[1]),
+            (corners[2], corners[3]),
+            (corners[0], corners[3]),
+        ] {
+            let (pa, pb) = (f.to_wgs84(a.0, a.1), f.to_wgs84(b.0, b.1));
+            let geodesic = Geodesic.distance(Point::new(pa.0, pa.1), Point::new(pb.0, pb.1));
+            let local = (a.0 - b.0).hypot(a.1 - b.1);
+            assert!(
+                (local - geodesic).abs() < 1e-3 * geodesic,
+                "{lat0}°: {local} vs {geodesic}"
+            );
+        }
+    }
+}
