@@ -47,63 +47,7 @@ enum Command {
     /// Run a study: the paper's 120 calibrated cases, or a grid of your own.
     Study(StudyArgs),
     /// Plan a whole field: energy, charges, hours and robots, and where each robot charges.
-    #[command(allow_negative_numbers = true)]
-    Field {
-        /// Field plan request (JSON, `field::FieldPlanRequest`); the flags below override it.
-        #[arg(long)]
-        request: Option<PathBuf>,
-        /// The field: a GeoJSON Polygon, MultiPolygon, Feature or FeatureCollection.
-        #[arg(long)]
-        boundary: Option<PathBuf>,
-        /// Coordinates of the boundary and depot: wgs84 (lon, lat; default) or local_m.
-        #[arg(long)]
-        crs: Option<String>,
-        /// Robot preset: rwd1, rwd2, fwd1, fwd2, awd.
-        #[arg(long)]
-        robot: Option<String>,
-        /// Soil preset: sandy_loam, clayey_loam.
-        #[arg(long)]
-        soil: Option<String>,
-        /// Actual average tine depth to work at [m].
-        #[arg(long)]
-        tine_depth_m: Option<f64>,
-        /// Working speed [km/h] or `auto`.
-        #[arg(long)]
-        speed_kmh: Option<String>,
-        /// What `--speed-kmh auto` minimises: energy, time or robots.
-        #[arg(long)]
-        objective: Option<String>,
-        #[arg(long)]
-        headland_passes: Option<u32>,
-        /// Swath bearing [deg clockwise from north] or `auto`.
-        #[arg(long)]
-        swath_angle_deg: Option<String>,
-        #[arg(long)]
-        turning_radius_m: Option<f64>,
-        /// Depot as `X,Y` (in the boundary's coordinates).
-        #[arg(long)]
-        depot: Option<String>,
-        #[arg(long)]
-        reserve_state_of_charge: Option<f64>,
-        #[arg(long, conflicts_with = "swap_time_min")]
-        charger_power_kw: Option<f64>,
-        #[arg(long)]
-        swap_time_min: Option<f64>,
-        /// Number of robots.
-        #[arg(long, conflicts_with = "deadline_days")]
-        robots: Option<u32>,
-        /// Finish within this many days (with `--working-hours-per-day`): the smallest fleet.
-        #[arg(long, requires = "working_hours_per_day")]
-        deadline_days: Option<f64>,
-        #[arg(long)]
-        working_hours_per_day: Option<f64>,
-        /// Print the whole plan as JSON.
-        #[arg(long)]
-        json: bool,
-        /// Write the plan's GeoJSON FeatureCollection to this file.
-        #[arg(long)]
-        geojson: Option<PathBuf>,
-    },
+    Field(Box<FieldArgs>),
 }
 
 #[derive(Args)]
@@ -242,7 +186,7 @@ pub fn main() -> ExitCode {
         Command::Wheel(a) => wheel(a),
         Command::Presets(a) => list_presets(a),
         Command::Study(a) => study(a),
-        c @ Command::Field { .. } => field(c),
+        Command::Field(a) => field(*a),
     };
     match result {
         Ok(code) => code,
@@ -700,10 +644,70 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The flags of `tilth field`.
+#[derive(Args)]
+#[command(allow_negative_numbers = true)]
+struct FieldArgs {
+    /// Field plan request (JSON, `field::FieldPlanRequest`); the flags below override it.
+    #[arg(long)]
+    request: Option<PathBuf>,
+    /// The field: a GeoJSON Polygon, MultiPolygon, Feature or FeatureCollection.
+    #[arg(long)]
+    boundary: Option<PathBuf>,
+    /// Coordinates of the boundary and depot: wgs84 (lon, lat; default) or local_m.
+    #[arg(long)]
+    crs: Option<String>,
+    /// Robot preset: rwd1, rwd2, fwd1, fwd2, awd.
+    #[arg(long)]
+    robot: Option<String>,
+    /// Soil preset: sandy_loam, clayey_loam.
+    #[arg(long)]
+    soil: Option<String>,
+    /// Actual average tine depth to work at [m].
+    #[arg(long)]
+    tine_depth_m: Option<f64>,
+    /// Working speed [km/h] or `auto`.
+    #[arg(long)]
+    speed_kmh: Option<String>,
+    /// What `--speed-kmh auto` minimises: energy, time or robots.
+    #[arg(long)]
+    objective: Option<String>,
+    #[arg(long)]
+    headland_passes: Option<u32>,
+    /// Swath bearing [deg clockwise from north] or `auto`.
+    #[arg(long)]
+    swath_angle_deg: Option<String>,
+    #[arg(long)]
+    turning_radius_m: Option<f64>,
+    /// Depot as `X,Y` (in the boundary's coordinates).
+    #[arg(long)]
+    depot: Option<String>,
+    #[arg(long)]
+    reserve_state_of_charge: Option<f64>,
+    #[arg(long, conflicts_with = "swap_time_min")]
+    charger_power_kw: Option<f64>,
+    #[arg(long)]
+    swap_time_min: Option<f64>,
+    /// Number of robots.
+    #[arg(long, conflicts_with = "deadline_days")]
+    robots: Option<u32>,
+    /// Finish within this many days (with `--working-hours-per-day`): the smallest fleet.
+    #[arg(long, requires = "working_hours_per_day")]
+    deadline_days: Option<f64>,
+    #[arg(long)]
+    working_hours_per_day: Option<f64>,
+    /// Print the whole plan as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write the plan's GeoJSON FeatureCollection to this file.
+    #[arg(long)]
+    geojson: Option<PathBuf>,
+}
+
 /// `tilth field`: the request from the file and flags, the plan through the core, the summary.
-fn field(command: Command) -> Result<ExitCode, Failure> {
+fn field(a: FieldArgs) -> Result<ExitCode, Failure> {
     use crate::field::{self, FieldPlanRequest, request::boundary_from_geojson};
-    let Command::Field {
+    let FieldArgs {
         request,
         boundary,
         crs,
@@ -724,10 +728,7 @@ fn field(command: Command) -> Result<ExitCode, Failure> {
         working_hours_per_day,
         json,
         geojson,
-    } = command
-    else {
-        unreachable!("called for `field` only")
-    };
+    } = a;
     let read = |p: &Path| -> Result<Value, Failure> {
         let text =
             std::fs::read_to_string(p).map_err(|e| Failure(format!("{}: {e}", p.display()), 2))?;

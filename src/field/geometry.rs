@@ -142,7 +142,9 @@ pub(crate) fn check_boundary(
         return None;
     }
     // Read every ring (positions checked one by one).
-    let mut rings: Vec<(String, Vec<Vec<(f64, f64)>>)> = Vec::new();
+    // (pointer of the polygon, its rings of positions)
+    type Rings = Vec<Vec<(f64, f64)>>;
+    let mut rings: Vec<(String, Rings)> = Vec::new();
     for (at, p) in &polygons {
         if p.is_empty() {
             c.fail(
@@ -212,7 +214,7 @@ pub(crate) fn check_boundary(
             .map(|r| LineString::new(r.iter().map(project).collect()))
             .collect();
         let polygon = Polygon::new(exterior, holes);
-        polygon_errors(&polygon, &format!("{at}"), c);
+        polygon_errors(&polygon, at, c);
         if c.errors.len() == before && polygon.unsigned_area() < 1e-6 {
             c.fail(
                 format!("{at}/0"),
@@ -396,7 +398,7 @@ fn row_offsets(
             ahi = ahi.max(u);
         }
     }
-    if !(hi > lo) {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
     let span = hi - lo;
