@@ -21,11 +21,7 @@ const PINNED: [(&str, f64, f64); 3] = [
         644.9746895763658,
         0.14556578546635895,
     ),
-    (
-        "fwd1 clayey 0.074 m 8 km/h",
-        80.37,
-        0.10867784896571218,
-    ),
+    ("fwd1 clayey 0.074 m 8 km/h", 80.37, 0.10867784896571218),
 ];
 
 fn run(robot: &str, soil: &str, depth: f64, speed: f64, quadrature: &str) -> Outcome {
