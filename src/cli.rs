@@ -31,6 +31,10 @@ enum Command {
     Presets(PresetsArgs),
     /// Run a study: the paper's 120 calibrated cases, or a grid of your own.
     Study(StudyArgs),
+    /// Run the job service (OGC API – Processes) on a SQLite database.
+    Serve(ServeArgs),
+    /// Print the job service's OpenAPI document (as committed in openapi/openapi.json).
+    Openapi,
 }
 
 #[derive(Args)]
@@ -173,6 +177,11 @@ pub fn main() -> ExitCode {
         Command::Wheel(a) => wheel(a),
         Command::Presets(a) => list_presets(a),
         Command::Study(a) => study(a),
+        Command::Serve(a) => serve(a),
+        Command::Openapi => {
+            print!("{}", crate::api::openapi_json());
+            Ok(ExitCode::SUCCESS)
+        }
     };
     match result {
         Ok(code) => code,
@@ -557,25 +566,7 @@ fn wheel(a: WheelArgs) -> Result<ExitCode, Failure> {
 }
 
 fn list_presets(a: PresetsArgs) -> Result<ExitCode, Failure> {
-    let map = |names: &[&str], f: &dyn Fn(&str) -> Value| -> serde_json::Map<String, Value> {
-        names.iter().map(|n| (n.to_string(), f(n))).collect()
-    };
-    let limits = map(&presets::ROBOTS, &|r| {
-        Value::Object(map(&presets::SOILS, &|s| {
-            let (front, rear) = presets::slip_limits(r, s).expect("every preset pair has limits");
-            json!({"slip_limit_front": front, "slip_limit_rear": rear})
-        }))
-    });
-    let all = json!({
-        "robots": map(&presets::ROBOTS, &|n| serde_json::to_value(presets::robot(n)).expect("serializes")),
-        "soils": map(&presets::SOILS, &|n| serde_json::to_value(presets::soil(n)).expect("serializes")),
-        "implements": map(&presets::IMPLEMENTS, &|n| serde_json::to_value(presets::implement(n)).expect("serializes")),
-        "cycles": map(&presets::CYCLES, &|n| serde_json::to_value(presets::cycle(n)).expect("serializes")),
-        "traction_control_limits": limits,
-        "scenarios": map(&presets::SCENARIOS, &|n| presets::scenario(n).expect("listed")),
-        "numerics": serde_json::to_value(presets::numerics()).expect("serializes"),
-        "options": serde_json::to_value(presets::options()).expect("serializes"),
-    });
+    let all = presets::catalog();
     if a.json {
         println!("{}", serde_json::to_string_pretty(&all)?);
         return Ok(ExitCode::SUCCESS);
@@ -754,5 +745,46 @@ fn study(a: StudyArgs) -> Result<ExitCode, Failure> {
     } else {
         print!("{md}");
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+#[derive(Args)]
+struct ServeArgs {
+    /// Address to listen on.
+    #[arg(long, env = "TILTH_ADDR", default_value = "127.0.0.1:8080")]
+    addr: String,
+    /// SQLite database file (created if missing).
+    #[arg(long, env = "TILTH_DB", default_value = "tilth.db")]
+    db: PathBuf,
+    /// Simulations running at once (default: the cores).
+    #[arg(long, env = "TILTH_WORKERS")]
+    workers: Option<usize>,
+    /// Queued jobs beyond which submissions get 503 with Retry-After.
+    #[arg(long, env = "TILTH_QUEUE_CAPACITY", default_value_t = 10_000)]
+    queue_capacity: i64,
+    /// Seconds a claimed job is held without a heartbeat before it returns to the queue.
+    #[arg(long, env = "TILTH_LEASE_S", default_value_t = 5.0)]
+    lease_s: f64,
+}
+
+fn serve(a: ServeArgs) -> Result<ExitCode, Failure> {
+    if a.workers == Some(0) || a.queue_capacity < 1 || !(a.lease_s >= 1.0) {
+        return Err(Failure(
+            "--workers and --queue-capacity must be at least 1, --lease-s at least 1 s".into(),
+            2,
+        ));
+    }
+    let jobs = crate::jobs::Config {
+        workers: a.workers.unwrap_or_else(crate::jobs::default_workers),
+        queue_capacity: a.queue_capacity,
+        lease: std::time::Duration::from_secs_f64(a.lease_s),
+        ..Default::default()
+    };
+    crate::api::serve(crate::api::ServeOptions {
+        addr: a.addr,
+        db: a.db,
+        jobs,
+    })
+    .map_err(|e| Failure(e, 1))?;
     Ok(ExitCode::SUCCESS)
 }

@@ -1,6 +1,9 @@
 //! tilth: simulation of battery-electric agricultural robots pulling a tine harrow over
 //! deformable soil. `sim` is the pure simulation core.
 
+pub mod api;
 pub mod cli;
+pub mod jobs;
 pub mod sim;
+pub mod store;
 pub mod study;

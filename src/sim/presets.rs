@@ -244,3 +244,29 @@ pub fn scenario(name: &str) -> Option<serde_json::Value> {
         _ => None,
     }
 }
+
+/// Every preset with its full values, as `tilth presets --json` prints and `GET /api/v1/presets`
+/// answers.
+pub fn catalog() -> serde_json::Value {
+    use serde_json::{Map, Value, json};
+    let map = |names: &[&str], f: &dyn Fn(&str) -> Value| -> Map<String, Value> {
+        names.iter().map(|n| (n.to_string(), f(n))).collect()
+    };
+    let to = |v: Option<Value>| v.expect("listed presets exist");
+    let limits = map(&ROBOTS, &|r| {
+        Value::Object(map(&SOILS, &|s| {
+            let (front, rear) = slip_limits(r, s).expect("every preset pair has limits");
+            json!({"slip_limit_front": front, "slip_limit_rear": rear})
+        }))
+    });
+    json!({
+        "robots": map(&ROBOTS, &|n| to(robot(n).map(|x| json!(x)))),
+        "soils": map(&SOILS, &|n| to(soil(n).map(|x| json!(x)))),
+        "implements": map(&IMPLEMENTS, &|n| to(implement(n).map(|x| json!(x)))),
+        "cycles": map(&CYCLES, &|n| to(cycle(n).map(|x| json!(x)))),
+        "traction_control_limits": limits,
+        "scenarios": map(&SCENARIOS, &|n| to(scenario(n))),
+        "numerics": json!(numerics()),
+        "options": json!(options()),
+    })
+}
