@@ -152,7 +152,10 @@ impl TestServer {
             .await
             .unwrap();
         let status = r.status().as_u16();
-        (status, serde_json::from_str(&r.text().await.unwrap()).unwrap())
+        (
+            status,
+            serde_json::from_str(&r.text().await.unwrap()).unwrap(),
+        )
     }
 }
 
