@@ -728,3 +728,26 @@ async fn a_full_queue_answers_503_with_retry_after() {
     }
     s.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_default_series_is_stored_in_under_300_kb() {
+    let s = start().await;
+    // The paper's slowest case, 100 m at 4 km/h (about 110 simulated seconds), with the default
+    // 0.05 s series of every column.
+    let id = s.submit("simulate", short_inputs(4.0, 100.0)).await;
+    s.wait(&id, T).await;
+    let (_, series) = s.get(&format!("/jobs/{id}/series")).await;
+    let rows = series["rows"].as_u64().unwrap();
+    let store = s.server.as_ref().unwrap().service.store().clone();
+    let bytes = store.stored_bytes(&id).await.unwrap();
+    let blob = store.series(&id).await.unwrap().unwrap();
+    eprintln!(
+        "stored per job: {bytes} bytes in all, series {} bytes for {rows} rows × {} columns ({:.1} bytes per value)",
+        blob.data.len(),
+        blob.columns.len(),
+        blob.data.len() as f64 / (rows as f64 * blob.columns.len() as f64)
+    );
+    assert!(rows > 2000, "{rows}");
+    assert!(bytes < 300_000, "{bytes} bytes");
+    s.stop().await;
+}

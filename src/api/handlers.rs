@@ -167,12 +167,8 @@ async fn job_or_404(state: &AppState, id: &str) -> Result<JobRow, ApiError> {
         .ok_or_else(|| ApiError::no_such_job(id).at(job_href(id)))
 }
 
-async fn info(state: &AppState, row: &JobRow) -> Result<StatusInfo, ApiError> {
-    let has_series = row.status == Status::Successful
-        && row.process_id == crate::jobs::simulate::ID
-        && row.inputs["scenario"]["numerics"]["series_interval_s"].is_number();
-    let _ = state;
-    Ok(status_info(row, has_series))
+fn info(row: &JobRow) -> StatusInfo {
+    status_info(row, crate::jobs::has_series(row))
 }
 
 /// The landing page: what this API is and where its parts are.
@@ -347,16 +343,11 @@ pub async fn execute(
     let inputs = Value::Object(body.inputs);
     let submission = state
         .service
-        .submit(&id, &inputs, body.subscriber, force, false)
+        .submit(&id, &inputs, body.subscriber, force)
         .await
         .map_err(|e| match e {
             SubmitError::NoSuchProcess(p) => ApiError::no_such_process(&p),
             SubmitError::Invalid(errors) => ApiError::invalid(errors),
-            SubmitError::SyncNotSupported(p) => ApiError::input(
-                "/",
-                "sync_not_supported",
-                format!("{p} runs asynchronously only"),
-            ),
             SubmitError::QueueFull { retry_after_s } => {
                 ApiError::unavailable("the job queue is full; retry later", retry_after_s)
             }
@@ -370,7 +361,7 @@ pub async fn execute(
         } else {
             StatusCode::OK
         };
-        let body = info(&state, &submission.job).await?;
+        let body = info(&submission.job);
         let applied = (preference == Prefer::Async).then_some("respond-async");
         return Ok(with_headers(
             (status, Json(body)).into_response(),
@@ -480,7 +471,7 @@ pub async fn jobs(
     rows.truncate(limit as usize);
     let mut jobs = Vec::with_capacity(rows.len());
     for r in &rows {
-        jobs.push(info(&state, r).await?);
+        jobs.push(info(r));
     }
     let mut params: Vec<(String, String)> = Vec::new();
     if let Some(p) = &process {
@@ -523,7 +514,7 @@ pub async fn job(
     Path(id): Path<String>,
 ) -> Result<Json<StatusInfo>, ApiError> {
     let row = job_or_404(&state, &id).await?;
-    Ok(Json(info(&state, &row).await?))
+    Ok(Json(info(&row)))
 }
 
 /// A job's results: 404 `result-not-ready` until it is done; a failed job answers its failure.

@@ -75,11 +75,7 @@ pub fn default_workers() -> usize {
 pub enum SubmitError {
     NoSuchProcess(String),
     Invalid(Vec<InputError>),
-    /// The process runs asynchronously only.
-    SyncNotSupported(String),
-    QueueFull {
-        retry_after_s: u64,
-    },
+    QueueFull { retry_after_s: u64 },
     ShuttingDown,
     Store(StoreError),
 }
@@ -233,6 +229,7 @@ impl Service {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(default_workers())
             .thread_name(|i| format!("tilth-sim-{i}"))
+            .start_handler(|_| lower_priority())
             .build()
             .map_err(|e| StoreError(format!("simulation pool: {e}")))?;
         let (ends, _) = broadcast::channel(1024);
@@ -302,7 +299,6 @@ impl Service {
         inputs: &Value,
         subscriber: Option<Subscriber>,
         force: bool,
-        wants_sync: bool,
     ) -> Result<Submission, SubmitError> {
         if self.shutting_down() {
             return Err(SubmitError::ShuttingDown);
@@ -311,9 +307,6 @@ impl Service {
             .process(process_id)
             .ok_or_else(|| SubmitError::NoSuchProcess(process_id.to_owned()))?
             .clone();
-        if wants_sync && !process.description().sync {
-            return Err(SubmitError::SyncNotSupported(process_id.to_owned()));
-        }
         if let Some(s) = &subscriber {
             let errors = check_subscriber(s);
             if !errors.is_empty() {
@@ -329,10 +322,8 @@ impl Service {
             .map_err(SubmitError::Invalid)?;
         if self.store.queue_depth().await? >= self.config.queue_capacity {
             self.metrics.rejected_full.fetch_add(1, Ordering::Relaxed);
-            let per_slot = 2;
-            return Err(SubmitError::QueueFull {
-                retry_after_s: per_slot.max(1),
-            });
+            // A queue this full drains by a few jobs per second at best.
+            return Err(SubmitError::QueueFull { retry_after_s: 5 });
         }
         let kind = if process.fan_out(&prepared.normalized).is_some() {
             Kind::Composite
@@ -888,8 +879,7 @@ impl Service {
             Hook::Failed => sub.failed_uri,
         };
         let Some(uri) = uri else { return };
-        let has_series = self.store.series(&row.id).await.ok().flatten().is_some();
-        let mut info = status_info(row, has_series);
+        let mut info = status_info(row, has_series(row));
         if hook == Hook::InProgress {
             // The claim's row is already `running`; its progress starts at 0.
             info.status = Status::Running;
@@ -914,6 +904,23 @@ enum Hook {
     InProgress,
     Success,
     Failed,
+}
+
+/// Simulation threads yield to the async threads: with every core simulating, the API still
+/// answers in milliseconds. (Linux keeps a nice value per thread; elsewhere this does nothing.)
+fn lower_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: setpriority(2) on the calling thread (who = 0) only changes its nice value.
+    unsafe {
+        libc::setpriority(libc::PRIO_PROCESS, 0, 10);
+    }
+}
+
+/// Whether a job's results come with a time series (a simulate job that records one).
+pub fn has_series(row: &JobRow) -> bool {
+    row.status == Status::Successful
+        && row.process_id == simulate::ID
+        && row.inputs["scenario"]["numerics"]["series_interval_s"].is_number()
 }
 
 /// The HTTP status a failed job's results answer with.

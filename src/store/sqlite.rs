@@ -49,9 +49,10 @@ impl SqliteStore {
             .synchronous(SqliteSynchronous::Normal)
             .busy_timeout(Duration::from_secs(5))
             .foreign_keys(true);
-        // A few connections: SQLite serializes writers anyway, WAL lets readers run beside them.
+        // SQLite serializes writers anyway; WAL lets readers run beside them, so the pool is
+        // sized for concurrent status polls.
         let pool = SqlitePoolOptions::new()
-            .max_connections(4)
+            .max_connections(8)
             .connect_with(options)
             .await?;
         sqlx::migrate!("./migrations")
