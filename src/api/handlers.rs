@@ -383,7 +383,11 @@ pub async fn execute(
             WaitError::Store(e) => ApiError::internal(e),
         })?;
     let applied = (preference == Prefer::Sync).then_some("respond-sync");
-    let mut document = results_of(&state, &row).await?;
+    // A failed job answers with its failure; the job's Location comes along either way.
+    let mut document = match results_of(&state, &row).await {
+        Ok(d) => d,
+        Err(e) => return Ok(with_headers(e.into_response(), &location, applied)),
+    };
     if let (Some(wanted), Value::Object(doc)) = (&body.outputs, &mut document)
         && !wanted.is_empty()
     {

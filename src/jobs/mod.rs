@@ -226,6 +226,15 @@ impl Service {
 
     /// Starts the workers, the coordinators and the reaper on the current tokio runtime.
     pub async fn start(store: Arc<dyn Store>, config: Config) -> Result<Arc<Service>, StoreError> {
+        Self::start_with(store, config, Self::default_processes()).await
+    }
+
+    /// [`Service::start`] with other processes (tests use failing ones).
+    pub async fn start_with(
+        store: Arc<dyn Store>,
+        config: Config,
+        processes: Vec<Arc<dyn Process>>,
+    ) -> Result<Arc<Service>, StoreError> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(default_workers())
             .thread_name(|i| format!("tilth-sim-{i}"))
@@ -235,7 +244,7 @@ impl Service {
         let (ends, _) = broadcast::channel(1024);
         let service = Arc::new(Service {
             store,
-            processes: Self::default_processes(),
+            processes,
             leaf_slots: Arc::new(Semaphore::new(config.workers.max(1))),
             composite_slots: Arc::new(Semaphore::new(config.coordinators.max(1))),
             config,
@@ -403,12 +412,18 @@ impl Service {
     /// Dismisses a job: a running simulation stops at its next progress report, the job's
     /// results and series are deleted; a study's unfinished cases that it created go too.
     pub async fn dismiss(&self, id: &str) -> Result<Option<JobRow>, StoreError> {
-        if let Some(c) = self.lock_running().get(id) {
-            c.stop(StopReason::Dismissed);
-        }
+        let stop = |id: &str| {
+            if let Some(c) = self.lock_running().get(id) {
+                c.stop(StopReason::Dismissed);
+            }
+        };
+        stop(id);
         let Some(row) = self.store.dismiss(id, now_ms()).await? else {
             return Ok(None);
         };
+        // A worker that claimed the job between the first look and the dismissal has
+        // registered by now; without this it would run until its next heartbeat fails.
+        stop(id);
         for (_, child) in self.store.links(id).await? {
             if child.parent_id.as_deref() == Some(id) && !child.status.is_terminal() {
                 if let Some(c) = self.lock_running().get(&child.id) {
