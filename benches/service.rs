@@ -83,10 +83,17 @@ impl Server {
 }
 
 fn inputs(speed: f64, distance: f64) -> Value {
+    // Long runs record no series (a 0.05 s series of a run this long exceeds the sample cap).
+    let series = if distance > 1000.0 {
+        json!(null)
+    } else {
+        json!(0.05)
+    };
     json!({
-        "scenario": {"robot": "AWD", "soil": "sandy-loam", "implement": {"set_depth_m": 0.05},
+        "scenario": {"robot": "awd", "soil": "sandy_loam", "implement": {"set_depth_m": 0.05},
                      "cycle": {"speed_kmh": speed, "distance_m": distance}},
-        "p_gain": 10
+        "p_gain": 10,
+        "output": {"series_interval_s": series}
     })
 }
 
@@ -283,8 +290,8 @@ async fn bench() {
     // 3. End to end: a subset of the paper's study, calibrated as the paper's.
     let sim_before = metric(&http, &base, "tilth_simulated_seconds_total").await;
     let wall_before = metric(&http, &base, "tilth_job_wall_seconds_sum").await;
-    let study = json!({"study": {
-        "robots": ["RWD1", "RWD2", "FWD1", "FWD2", "AWD"], "soils": ["clayey-loam"],
+    let study = json!({"grid": {
+        "robots": ["rwd1", "rwd2", "fwd1", "fwd2", "awd"], "soils": ["clayey_loam"],
         "target_depths_m": [0.10], "speeds_kmh": [4, 6, 8, 10], "p_gain": "auto",
         "overrides": {"controller": {"awd_rear_bias": 1.4}}
     }});
@@ -345,7 +352,7 @@ async fn bench() {
         )
     };
     let mut case_bytes = Vec::new();
-    for c in results["report"]["cases"].as_array().unwrap() {
+    for c in results["cases"].as_array().unwrap() {
         let id = c["job"].as_str().unwrap().rsplit('/').next().unwrap();
         case_bytes.push(store.stored_bytes(id).await.unwrap());
     }

@@ -91,10 +91,17 @@ impl JsonBody for reqwest::RequestBuilder {
 }
 
 fn inputs(speed: f64, distance: f64) -> Value {
+    // Long runs record no series (a 0.05 s series of a run this long exceeds the sample cap).
+    let series = if distance > 1000.0 {
+        json!(null)
+    } else {
+        json!(0.05)
+    };
     json!({
-        "scenario": {"robot": "AWD", "soil": "sandy-loam", "implement": {"set_depth_m": 0.05},
+        "scenario": {"robot": "awd", "soil": "sandy_loam", "implement": {"set_depth_m": 0.05},
                      "cycle": {"speed_kmh": speed, "distance_m": distance}},
-        "p_gain": 10
+        "p_gain": 10,
+        "output": {"series_interval_s": series}
     })
 }
 
@@ -118,7 +125,7 @@ async fn killed_mid_run_and_restarted_every_job_finishes_once() {
         &http,
         &p.base,
         "study",
-        json!({"study": {"robots": ["AWD", "FWD2"], "soils": ["sandy-loam"], "set_depths_m": [0.05],
+        json!({"grid": {"robots": ["awd", "fwd2"], "soils": ["sandy_loam"], "set_depths_m": [0.05],
                          "speeds_kmh": [6, 8], "overrides": {"cycle": {"distance_m": 150}}, "p_gain": 10}}),
     )
     .await;
@@ -171,11 +178,11 @@ async fn killed_mid_run_and_restarted_every_job_finishes_once() {
     for id in &ids {
         let (status, r) = get(&http, &format!("{}/jobs/{id}/results", p.base)).await;
         assert_eq!(status, 200);
-        assert!(r["outcome"]["success"].is_boolean());
+        assert!(r["result"]["outcome"]["success"].is_boolean());
     }
     let (status, r) = get(&http, &format!("{}/jobs/{study}/results", p.base)).await;
     assert_eq!(status, 200, "{r}");
-    assert_eq!(r["report"]["cases"].as_array().unwrap().len(), 4);
+    assert_eq!(r["report"]["cases"], 4);
     let _ = p.child.kill();
     let _ = p.child.wait();
     drop(p.log);

@@ -6,8 +6,7 @@ use std::time::Duration;
 
 use serde_json::{Value, json};
 use tilth::jobs::process::{
-    InputError, JobContext, JobFailure, JobOutput, Prepared, Process, ProcessDescription,
-    request_key,
+    JobContext, JobFailure, JobOutput, Prepared, Process, ProcessDescription, request_key,
 };
 use tilth::jobs::{Config, Service};
 use tilth::store::sqlite::SqliteStore;
@@ -30,7 +29,7 @@ impl Process for Failing {
             outputs: json!({}),
         }
     }
-    fn prepare(&self, inputs: &Value) -> Result<Prepared, Vec<InputError>> {
+    fn prepare(&self, inputs: &Value) -> Result<Prepared, Vec<tilth::sim::validate::FieldError>> {
         Ok(Prepared {
             key: request_key(self.id(), inputs),
             normalized: inputs.clone(),

@@ -9,29 +9,18 @@ use serde_json::{Value, json};
 
 const T: Duration = Duration::from_secs(60);
 
-/// The outcome part of `tilth run --json`: everything but the wall time and the calibration
-/// report, which the service reports beside the outcome.
-fn outcome_of_cli(mut v: Value) -> Value {
-    let m = v.as_object_mut().unwrap();
-    for k in ["wall_time_s", "set_depth_m", "calibration"] {
-        m.remove(k);
-    }
-    v
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn results_equal_tilth_run_json_bit_for_bit() {
     let s = start().await;
     // A plain run, and a calibrated one (target depth, automatic gain).
     let plain = short_inputs(8.0, 5.0);
     let calibrated = json!({
-        "scenario": {"robot": "RWD2", "soil": "clayey-loam", "cycle": {"speed_kmh": 6, "distance_m": 12}},
+        "scenario": {"robot": "rwd2", "soil": "clayey_loam", "cycle": {"speed_kmh": 6, "distance_m": 12}},
         "target_depth_m": 0.05, "p_gain": "auto"
     });
-    let a = s.submit("simulate", plain).await;
-    let b = s.submit("simulate", calibrated).await;
-    for id in [&a, &b] {
-        let info = s.wait(id, T).await;
+    for inputs in [plain, calibrated] {
+        let id = s.submit("simulate", inputs.clone()).await;
+        let info = s.wait(&id, T).await;
         assert_eq!(info["status"], "successful", "{info}");
         assert_eq!(info["progress"], 100);
         let rels: Vec<&str> = info["links"]
@@ -48,46 +37,21 @@ async fn results_equal_tilth_run_json_bit_for_bit() {
         for k in ["created", "started", "updated", "finished"] {
             assert!(info[k].as_str().unwrap().ends_with('Z'), "{info}");
         }
-    }
-    let cli_plain = tilth_json(&[
-        "run",
-        "--robot",
-        "AWD",
-        "--soil",
-        "sandy-loam",
-        "--set-depth-m",
-        "0.05",
-        "--speed-kmh",
-        "8",
-        "--distance-m",
-        "5",
-        "--p-gain",
-        "10",
-        "--json",
-    ]);
-    let cli_calibrated = tilth_json(&[
-        "run",
-        "--robot",
-        "RWD2",
-        "--soil",
-        "clayey-loam",
-        "--tine-depth-m",
-        "0.05",
-        "--speed-kmh",
-        "6",
-        "--distance-m",
-        "12",
-        "--p-gain",
-        "auto",
-        "--json",
-    ]);
-    for (id, cli) in [(&a, cli_plain), (&b, cli_calibrated)] {
+        // The same request through `tilth run --request FILE --json`.
+        let file = s.dir.path().join(format!("{id}.json"));
+        std::fs::write(&file, inputs.to_string()).unwrap();
+        let cli = tilth_json(&["run", "--request", file.to_str().unwrap(), "--json"]);
         let (status, results) = s.get(&format!("/jobs/{id}/results")).await;
         assert_eq!(status, 200, "{results}");
-        assert_eq!(results["set_depth_m"], cli["set_depth_m"]);
-        assert_eq!(results["calibration"], cli["calibration"]);
         // serde_json compares numbers exactly: bit for bit.
-        assert_eq!(results["outcome"], outcome_of_cli(cli));
+        assert_eq!(results["result"], cli["result"]);
+        assert!(
+            results["result"]["provenance"]["request_hash"]
+                .as_str()
+                .unwrap()
+                .starts_with("sha256:")
+        );
+        assert!(results["run"]["wall_time_s"].is_number());
     }
     s.stop().await;
 }
@@ -103,11 +67,11 @@ async fn series_as_columnar_json_and_csv() {
     assert!(rows > 100, "{rows}");
     assert_eq!(all["interval_s"], 0.05);
     let cols = all["columns"].as_object().unwrap();
-    assert_eq!(cols.len(), tilth::sim::outcome::Series::COLUMNS.len());
+    assert_eq!(cols.len(), tilth::sim::outcome::channel_names(2).len());
     assert_eq!(all["units"]["speed_kmh"], "km/h");
     let (status, some) = s
         .get(&format!(
-            "/jobs/{id}/series?channels=speed_kmh,soc&every=10"
+            "/jobs/{id}/series?channels=speed_kmh,state_of_charge&every=10"
         ))
         .await;
     assert_eq!(status, 200);
@@ -122,7 +86,7 @@ async fn series_as_columnar_json_and_csv() {
     );
     let (status, ct, csv) = s
         .get_text(&format!(
-            "/jobs/{id}/series?channels=speed_kmh,motor_torque_rear_nm&format=csv"
+            "/jobs/{id}/series?channels=speed_kmh,rear_motor_torque_nm&format=csv"
         ))
         .await;
     assert_eq!(status, 200);
@@ -130,24 +94,24 @@ async fn series_as_columnar_json_and_csv() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "time_s [s],speed_kmh [km/h],motor_torque_rear_nm [N·m]"
+        "time_s [s],speed_kmh [km/h],rear_motor_torque_nm [N·m]"
     );
     assert_eq!(lines.count(), rows);
     // Bad parameters.
     let (status, p) = s.get(&format!("/jobs/{id}/series?channels=nope")).await;
-    assert_problem(status, &p, 400, "/query/channels", "invalid_value");
+    assert_problem(status, &p, 400, "/query/channels", "unknown_value");
     let (status, p) = s.get(&format!("/jobs/{id}/series?every=0")).await;
     assert_problem(status, &p, 400, "/query/every", "out_of_range");
     let (status, p) = s.get(&format!("/jobs/{id}/series?format=xml")).await;
-    assert_problem(status, &p, 400, "/query/format", "invalid_value");
+    assert_problem(status, &p, 400, "/query/format", "unknown_value");
     // A request that keeps some channels stores only those.
     let mut inputs = short_inputs(8.0, 5.0);
-    inputs["channels"] = json!(["soc"]);
+    inputs["output"] = json!({"channels": ["state_of_charge"]});
     let id2 = s.submit("simulate", inputs).await;
     s.wait(&id2, T).await;
     let (_, few) = s.get(&format!("/jobs/{id2}/series")).await;
     let names: Vec<&String> = few["columns"].as_object().unwrap().keys().collect();
-    assert_eq!(names, ["soc", "time_s"]);
+    assert_eq!(names, ["state_of_charge", "time_s"]);
     s.stop().await;
 }
 
@@ -159,8 +123,8 @@ async fn an_equal_request_answers_with_its_job_unless_forced() {
     // The same request written differently (a preset spelled out as an object, defaults
     // given explicitly) normalizes to the same key.
     let mut same = inputs.clone();
-    same["scenario"]["robot"] = json!({"preset": "AWD"});
-    same["series_interval_s"] = json!(0.05);
+    same["scenario"]["robot"] = json!({"preset": "awd"});
+    same["output"] = json!({"series_interval_s": 0.05});
     let body = json!({"inputs": same});
     let (status, headers, info) = s.execute("simulate", &body, Some("respond-async")).await;
     assert_eq!(status, 200, "{info}");
@@ -177,7 +141,7 @@ async fn an_equal_request_answers_with_its_job_unless_forced() {
         headers["location"],
         format!("/api/v1/jobs/{first}").as_str()
     );
-    assert!(results["outcome"]["success"].is_boolean());
+    assert!(results["result"]["outcome"]["success"].is_boolean());
     // force=true runs it again.
     let (status, _, forced) = s
         .post_raw(
@@ -207,7 +171,7 @@ async fn an_equal_request_answers_with_its_job_unless_forced() {
 async fn dismiss_stops_a_running_job_and_deletes_a_finished_ones_data() {
     let s = start().await;
     // A long run: 3 km at 4 km/h, about 45 simulated minutes.
-    let long = s.submit("simulate", short_inputs(4.0, 3000.0)).await;
+    let long = s.submit("simulate", long_inputs(3000.0)).await;
     let start = Instant::now();
     loop {
         let (_, info) = s.get(&format!("/jobs/{long}")).await;
@@ -280,7 +244,7 @@ async fn job_list_pages_and_filters() {
         );
     }
     ids.push(
-        s.submit("wheel-curve", json!({"soil": "clayey-loam"}))
+        s.submit("wheel-curve", json!({"soil": "clayey_loam"}))
             .await,
     );
     for id in &ids {
@@ -317,7 +281,7 @@ async fn job_list_pages_and_filters() {
     let (_, page) = s.get("/jobs?status=failed,dismissed").await;
     assert!(page["jobs"].as_array().unwrap().is_empty());
     let (status, p) = s.get("/jobs?status=done").await;
-    assert_problem(status, &p, 400, "/query/status", "invalid_value");
+    assert_problem(status, &p, 400, "/query/status", "unknown_value");
     let (status, p) = s.get("/jobs?limit=0").await;
     assert_problem(status, &p, 400, "/query/limit", "out_of_range");
     s.stop().await;
@@ -329,14 +293,14 @@ async fn presets_are_those_of_the_command_line() {
     let (status, presets) = s.get("/presets").await;
     assert_eq!(status, 200);
     assert_eq!(presets, tilth_json(&["presets", "--json"]));
-    assert!(presets["robots"]["AWD"]["mass_kg"].is_number());
+    assert!(presets["robots"]["awd"]["mass_kg"].is_number());
     s.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn wheel_curve_matches_tilth_wheel() {
     let s = start().await;
-    let body = json!({"inputs": {"soil": "sandy-loam", "load_n": 1200, "slip": {"from": -0.2, "to": 0.4, "step": 0.1}}});
+    let body = json!({"inputs": {"soil": "sandy_loam", "load_n": 1200, "slip_from": -0.2, "slip_to": 0.4, "slip_step": 0.1}});
     // No preference: synchronous, still recorded as a job.
     let (status, headers, results) = s.execute("wheel-curve", &body, None).await;
     assert_eq!(status, 200, "{results}");
@@ -344,13 +308,13 @@ async fn wheel_curve_matches_tilth_wheel() {
     let cli = tilth_json(&[
         "wheel",
         "--soil",
-        "sandy-loam",
+        "sandy_loam",
         "--load-n",
         "1200",
         "--slip=-0.2:0.4:0.1",
         "--json",
     ]);
-    assert_eq!(results["points"], cli["points"]);
+    assert_eq!(results["curve"], cli);
     let job = headers["location"]
         .to_str()
         .unwrap()
@@ -362,10 +326,10 @@ async fn wheel_curve_matches_tilth_wheel() {
     assert_eq!(status, 200);
     let (status, p) = s.get(&format!("{job}/series")).await;
     assert_eq!(status, 404, "{p}");
-    let bad = json!({"inputs": {"soil": "sandy-loam", "slip": {"from": 0, "to": 1, "step": 0}}});
+    let bad = json!({"inputs": {"soil": "sandy_loam", "slip_step": 0}});
     let (status, _, p) = s.execute("wheel-curve", &bad, None).await;
-    assert_problem(status, &p, 400, "/inputs/slip", "invalid_value");
-    let bad = json!({"inputs": {"soil": {"preset": "sandy-loam", "cohesion": 1}}});
+    assert_problem(status, &p, 400, "/inputs/slip_step", "out_of_range");
+    let bad = json!({"inputs": {"soil": {"preset": "sandy_loam", "cohesion": 1}}});
     let (status, _, p) = s.execute("wheel-curve", &bad, None).await;
     assert_problem(status, &p, 400, "/inputs/soil/cohesion", "unknown_field");
     s.stop().await;
@@ -422,7 +386,7 @@ async fn subscriber_hears_of_progress_and_success() {
     );
     let bad = json!({"inputs": short_inputs(8.0, 6.0), "subscriber": {"successUri": "ftp://x"}});
     let (status, _, p) = s.execute("simulate", &bad, Some("respond-async")).await;
-    assert_problem(status, &p, 400, "/subscriber/successUri", "invalid_uri");
+    assert_problem(status, &p, 400, "/subscriber/successUri", "unknown_value");
     s.stop().await;
 }
 
@@ -431,9 +395,14 @@ async fn bad_input_is_a_problem_naming_the_field_never_a_500() {
     let s = start().await;
     let exec = "/processes/simulate/execution";
     let cases: Vec<(&str, u16, &str, &str)> = vec![
-        (r#"{"inputs": {"scenario": "#, 400, "", "malformed_json"),
-        (r#"{"inputs": {}} trailing"#, 400, "", "malformed_json"),
-        (r#"{"inputs": []}"#, 400, "/inputs", "invalid_type"),
+        (
+            r#"{"inputs": {"scenario": "#,
+            400,
+            "/inputs/scenario",
+            "invalid_json",
+        ),
+        (r#"{"inputs": {}} trailing"#, 400, "", "invalid_json"),
+        (r#"{"inputs": []}"#, 400, "/inputs", "wrong_type"),
         (
             r#"{"inputs": {}, "extra": 1}"#,
             400,
@@ -444,68 +413,68 @@ async fn bad_input_is_a_problem_naming_the_field_never_a_500() {
             r#"{"inputs": {}, "response": "stream"}"#,
             400,
             "/response",
-            "invalid_value",
+            "unknown_value",
         ),
         (
             r#"{"inputs": {}, "subscriber": {"successUri": 3}}"#,
             400,
             "/subscriber/successUri",
-            "invalid_type",
+            "wrong_type",
         ),
         (r#"{"inputs": {}}"#, 400, "/inputs/scenario", "required"),
         (
-            r#"{"inputs": {"scenario": {"robot": "AWD", "soil": "sandy-loam"}, "speed": 3}}"#,
+            r#"{"inputs": {"scenario": {"robot": "awd", "soil": "sandy_loam"}, "speed": 3}}"#,
             400,
             "/inputs/speed",
             "unknown_field",
         ),
         (
-            r#"{"inputs": {"scenario": {"robot": "AWD", "soil": "sandy-loam", "cycle": {"speed_kmh": "fast"}}}}"#,
+            r#"{"inputs": {"scenario": {"robot": "awd", "soil": "sandy_loam", "cycle": {"speed_kmh": "fast"}}}}"#,
             400,
             "/inputs/scenario/cycle/speed_kmh",
-            "invalid_type",
+            "wrong_type",
         ),
         (
-            r#"{"inputs": {"scenario": {"robot": {"preset": "AWD", "mass_kg": -5}, "soil": "sandy-loam"}}}"#,
+            r#"{"inputs": {"scenario": {"robot": {"preset": "awd", "mass_kg": -5}, "soil": "sandy_loam"}}}"#,
             400,
             "/inputs/scenario/robot/mass_kg",
             "out_of_range",
         ),
         (
-            r#"{"inputs": {"scenario": {"robot": "AWD", "soil": "sandy-loam", "robot_x": 1}}}"#,
+            r#"{"inputs": {"scenario": {"robot": "awd", "soil": "sandy_loam", "robot_x": 1}}}"#,
             400,
             "/inputs/scenario/robot_x",
             "unknown_field",
         ),
         (
-            r#"{"inputs": {"scenario": {"robot": "AWD", "soil": "sandy-loam", "cycle": {"speed": 3}}}}"#,
+            r#"{"inputs": {"scenario": {"robot": "awd", "soil": "sandy_loam", "cycle": {"speed": 3}}}}"#,
             400,
             "/inputs/scenario/cycle/speed",
             "unknown_field",
         ),
         (
-            r#"{"inputs": {"scenario": {"robot": "TANK", "soil": "sandy-loam"}}}"#,
+            r#"{"inputs": {"scenario": {"robot": "tank", "soil": "sandy_loam"}}}"#,
             400,
             "/inputs/scenario/robot",
-            "unknown_preset",
+            "unknown_value",
         ),
         (
-            r#"{"inputs": {"scenario": {"robot": "AWD", "soil": "sandy-loam"}, "target_depth_m": 2}}"#,
+            r#"{"inputs": {"scenario": {"robot": "awd", "soil": "sandy_loam"}, "target_depth_m": 3}}"#,
             400,
             "/inputs/target_depth_m",
             "out_of_range",
         ),
         (
-            r#"{"inputs": {"scenario": {"robot": "AWD", "soil": "sandy-loam"}, "p_gain": -1}}"#,
+            r#"{"inputs": {"scenario": {"robot": "awd", "soil": "sandy_loam"}, "p_gain": -1}}"#,
             400,
             "/inputs/p_gain",
-            "invalid_value",
+            "out_of_range",
         ),
         (
-            r#"{"inputs": {"scenario": {"robot": "AWD", "soil": "sandy-loam"}, "channels": ["nope"]}}"#,
+            r#"{"inputs": {"scenario": {"robot": "awd", "soil": "sandy_loam"}, "output": {"channels": ["nope"]}}}"#,
             400,
-            "/inputs/channels/0",
-            "invalid_value",
+            "/inputs/output/channels/0",
+            "unknown_value",
         ),
     ];
     for (body, want, pointer, code) in cases {
@@ -552,14 +521,14 @@ async fn bad_input_is_a_problem_naming_the_field_never_a_500() {
     assert_eq!(r.headers()["content-type"], "application/problem+json");
     // A study with a bad case names it.
     let (status, _, p) = s
-        .execute("study", &json!({"inputs": {"study": {"robots": ["AWD"], "soils": ["mud"], "set_depths_m": [0.05], "speeds_kmh": [6]}}}), None)
+        .execute("study", &json!({"inputs": {"grid": {"robots": ["awd"], "soils": ["sandy_loam"], "set_depths_m": [0.05], "speeds_kmh": [6, 99]}}}), None)
         .await;
     assert_eq!(status, 400, "{p}");
     assert!(
         p["errors"][0]["pointer"]
             .as_str()
             .unwrap()
-            .starts_with("/inputs/study"),
+            .starts_with("/inputs/grid/speeds_kmh/1"),
         "{p}"
     );
     s.stop().await;
@@ -568,8 +537,8 @@ async fn bad_input_is_a_problem_naming_the_field_never_a_500() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_study_runs_its_cases_as_jobs_and_links_every_cell() {
     let s = start().await;
-    let study = json!({"study": {
-        "robots": ["AWD", "RWD2"], "soils": ["sandy-loam"], "set_depths_m": [0.05],
+    let study = json!({"grid": {
+        "robots": ["awd", "rwd2"], "soils": ["sandy_loam"], "set_depths_m": [0.05],
         "speeds_kmh": [6, 8], "overrides": {"cycle": {"distance_m": 5}}, "p_gain": 10
     }});
     // A study is asynchronous only: even a sync preference gets a job.
@@ -583,9 +552,10 @@ async fn a_study_runs_its_cases_as_jobs_and_links_every_cell() {
     assert_eq!(info["status"], "successful", "{info}");
     let (_, results) = s.get(&format!("/jobs/{id}/results")).await;
     let report = &results["report"];
-    assert_eq!(report["cases"].as_array().unwrap().len(), 4);
+    assert_eq!(report["cases"], 4);
+    assert_eq!(results["cases"].as_array().unwrap().len(), 4);
     assert_eq!(report["matrices"].as_array().unwrap().len(), 2);
-    for m in report["cell_jobs"].as_array().unwrap() {
+    for m in results["cell_jobs"].as_array().unwrap() {
         for href in m["jobs"][0].as_array().unwrap() {
             let (status, case) = s
                 .get(href.as_str().unwrap().trim_start_matches("/api/v1"))
@@ -597,17 +567,38 @@ async fn a_study_runs_its_cases_as_jobs_and_links_every_cell() {
             assert_eq!(case["status"], "successful");
         }
     }
-    // A case submitted on its own is the study's job.
-    let case = &report["cases"][0];
+    let case = &results["cases"][0];
     let (_, case_results) = s
         .get(&format!(
             "{}/results",
             case["job"].as_str().unwrap().trim_start_matches("/api/v1")
         ))
         .await;
-    assert_eq!(case_results["outcome"]["wh_per_km"], case["wh_per_km"]);
+    assert_eq!(case_results["result"]["outcome"], case["outcome"]);
+    // The same case submitted on its own is answered by the study's job.
+    let mut alone = json!({"scenario": {"robot": "awd", "soil": "sandy_loam", "implement": {"set_depth_m": 0.05},
+                     "cycle": {"speed_kmh": 6, "distance_m": 5}}, "p_gain": 10, "output": {"series_interval_s": null}});
+    let (status, _, info) = s
+        .execute("simulate", &json!({"inputs": alone}), Some("respond-async"))
+        .await;
+    assert_eq!(status, 200, "{info}");
+    let href = format!("/api/v1/jobs/{}", info["jobID"].as_str().unwrap());
+    assert!(
+        results["cases"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|c| c["job"] == href.as_str())
+    );
+    alone["p_gain"] = json!(11);
+    assert_eq!(
+        s.execute("simulate", &json!({"inputs": alone}), Some("respond-async"))
+            .await
+            .0,
+        201
+    );
     let (_, list) = s.get("/jobs?process=simulate").await;
-    assert_eq!(list["jobs"].as_array().unwrap().len(), 4);
+    assert_eq!(list["jobs"].as_array().unwrap().len(), 5);
     // The same study again: the same job.
     let (status, _, again) = s
         .execute("study", &json!({"inputs": study}), Some("respond-async"))
@@ -657,8 +648,14 @@ async fn landing_conformance_processes_and_openapi() {
         sim["jobControlOptions"],
         json!(["sync-execute", "async-execute", "dismiss"])
     );
-    assert_eq!(sim["inputs"]["scenario"]["schema"]["type"], "object");
-    assert!(sim["version"].as_str().unwrap().starts_with("tilth"));
+    assert!(
+        sim["inputs"]["scenario"]["schema"]["$defs"]["ScenarioSpec"].is_object(),
+        "{}",
+        sim["inputs"]["scenario"]
+    );
+    assert_eq!(sim["inputs"]["scenario"]["minOccurs"], 1);
+    assert_eq!(sim["inputs"]["p_gain"]["minOccurs"], 0);
+    assert_eq!(sim["version"], tilth::sim::request::MODEL_VERSION);
     let (status, doc) = s.get("/openapi.json").await;
     assert_eq!(status, 200);
     assert_eq!(doc["openapi"], "3.0.3");
@@ -696,7 +693,7 @@ async fn a_full_queue_answers_503_with_retry_after() {
         ..Default::default()
     })
     .await;
-    let running = s.submit("simulate", short_inputs(4.0, 3000.0)).await;
+    let running = s.submit("simulate", long_inputs(3000.0)).await;
     // Wait for the worker to take it, so that the queue holds only what follows.
     loop {
         let (_, info) = s.get(&format!("/jobs/{running}")).await;
@@ -705,11 +702,11 @@ async fn a_full_queue_answers_503_with_retry_after() {
         }
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
-    let queued = s.submit("simulate", short_inputs(4.0, 2999.0)).await;
+    let queued = s.submit("simulate", long_inputs(2999.0)).await;
     let (status, headers, p) = s
         .execute(
             "simulate",
-            &json!({"inputs": short_inputs(4.0, 2998.0)}),
+            &json!({"inputs": long_inputs(2998.0)}),
             Some("respond-async"),
         )
         .await;

@@ -10,8 +10,7 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use serde_json::Value;
 
-use crate::jobs::adapter;
-use crate::jobs::process::InputError;
+use crate::sim::validate::{self, Code, FieldError};
 
 const OGC: &str = "http://www.opengis.net/def/exceptions/ogcapi-processes-1/1.0/";
 const TILTH: &str = "https://tilth.dev/problems/";
@@ -28,7 +27,7 @@ pub struct Problem {
     pub instance: Option<String>,
     /// Each offending input: JSON pointer into the request, code, reason and limit.
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub errors: Vec<InputError>,
+    pub errors: Vec<FieldError>,
 }
 
 /// An error response: a problem document and extra headers.
@@ -61,7 +60,7 @@ impl ApiError {
         self
     }
 
-    pub fn invalid(errors: Vec<InputError>) -> ApiError {
+    pub fn invalid(errors: Vec<FieldError>) -> ApiError {
         let detail = errors
             .iter()
             .map(|e| format!("{}: {}", e.pointer, e.reason))
@@ -77,8 +76,8 @@ impl ApiError {
         e
     }
 
-    pub fn input(pointer: &str, code: &str, reason: impl Into<String>) -> ApiError {
-        ApiError::invalid(vec![InputError::new(pointer, code, reason)])
+    pub fn input(pointer: &str, code: Code, reason: impl Into<String>) -> ApiError {
+        ApiError::invalid(vec![FieldError::new(pointer, code, reason)])
     }
 
     pub fn no_such_process(id: &str) -> ApiError {
@@ -215,45 +214,10 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for AppJson<T> {
                     e.body_text(),
                 )
             })?;
-        let mut de = serde_json::Deserializer::from_slice(&bytes);
-        let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| body_error(&e))?;
-        de.end()
-            .map_err(|e| ApiError::input("", "malformed_json", format!("not valid JSON: {e}")))?;
+        let text = std::str::from_utf8(&bytes)
+            .map_err(|e| ApiError::input("", Code::InvalidJson, format!("not UTF-8: {e}")))?;
+        // The library's parser: the same pointers and codes as its validation gate.
+        let value: T = validate::parse_str(text).map_err(|e| ApiError::invalid(vec![e]))?;
         Ok(AppJson(value))
-    }
-}
-
-fn body_error(e: &serde_path_to_error::Error<serde_json::Error>) -> ApiError {
-    let inner = e.inner();
-    let path = e.path().to_string();
-    let reason = inner.to_string();
-    use serde_json::error::Category;
-    match inner.classify() {
-        Category::Syntax | Category::Eof | Category::Io => {
-            ApiError::input("", "malformed_json", format!("not valid JSON: {reason}"))
-        }
-        Category::Data => {
-            let mut err = adapter::serde_error("", &path, &reason);
-            // serde names an unknown field in the reason and its parent in the path.
-            if err.code == "unknown_field"
-                && let Some(name) = reason
-                    .strip_prefix("unknown field `")
-                    .and_then(|r| r.split('`').next())
-                && !err.pointer.ends_with(&format!("/{name}"))
-            {
-                err.pointer = format!("{}/{name}", err.pointer);
-            }
-            if err.code == "required"
-                && let Some(name) = reason
-                    .strip_prefix("missing field `")
-                    .and_then(|r| r.split('`').next())
-            {
-                err.pointer = format!("{}/{name}", err.pointer);
-            }
-            if err.pointer.is_empty() {
-                err.pointer = "/".into();
-            }
-            ApiError::invalid(vec![err])
-        }
     }
 }

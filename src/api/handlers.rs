@@ -15,6 +15,7 @@ use super::error::{ApiError, AppJson, Problem};
 use crate::jobs::series::Columns;
 use crate::jobs::status::{Link, StatusInfo, status_info};
 use crate::jobs::{API_ROOT, SubmitError, Subscriber, WaitError};
+use crate::sim::validate::{Bound, Code, FieldError};
 use crate::store::{JobRow, ListFilter, Status};
 
 const CONF: &str = "http://www.opengis.net/spec/ogcapi-processes-1/1.0/conf/";
@@ -129,7 +130,7 @@ fn bool_param(q: &HashMap<String, String>, name: &str) -> Result<bool, ApiError>
         Some("true") | Some("") => Ok(true),
         Some(v) => Err(ApiError::input(
             &format!("/query/{name}"),
-            "invalid_value",
+            Code::UnknownValue,
             format!("must be true or false, got \"{v}\""),
         )),
     }
@@ -147,12 +148,12 @@ fn int_param(
     match v.parse::<i64>() {
         Ok(n) if (min..=max).contains(&n) => Ok(Some(n)),
         _ => {
-            let mut e = crate::jobs::process::InputError::new(
+            let mut e = FieldError::new(
                 format!("/query/{name}"),
-                "out_of_range",
+                Code::OutOfRange,
                 format!("must be an integer from {min} to {max}, got \"{v}\""),
             );
-            e.limit = Some(json!({"minimum": min, "maximum": max}));
+            e.limit = Some(Bound::closed(min as f64, max as f64));
             Err(ApiError::invalid(vec![e]))
         }
     }
@@ -454,7 +455,7 @@ pub async fn jobs(
             statuses.push(Status::parse(part).ok_or_else(|| {
                 ApiError::input(
                     "/query/status",
-                    "invalid_value",
+                    Code::UnknownValue,
                     format!(
                         "unknown status \"{part}\"; known: accepted, running, successful, failed, dismissed"
                     ),
@@ -579,7 +580,7 @@ pub async fn series(
         Some(f) => {
             return Err(ApiError::input(
                 "/query/format",
-                "invalid_value",
+                Code::UnknownValue,
                 format!("must be json or csv, got \"{f}\""),
             ));
         }
@@ -621,7 +622,7 @@ pub async fn series(
             Ok(([(header::CONTENT_TYPE, "application/json")], text).into_response())
         }
         Err(e) if e.starts_with("unknown channel") => {
-            Err(ApiError::input("/query/channels", "invalid_value", e))
+            Err(ApiError::input("/query/channels", Code::UnknownValue, e))
         }
         Err(e) => Err(ApiError::internal(e)),
     }
@@ -629,8 +630,8 @@ pub async fn series(
 
 /// Every preset with its full values (what `tilth presets --json` prints).
 #[utoipa::path(get, path = "/api/v1/presets", tag = "tilth",
-    responses((status = 200, description = "Robots, soils, implements, cycles, limits, scenarios, defaults", body = Object)))]
-pub async fn presets() -> Json<Value> {
+    responses((status = 200, description = "Robots, soils, implements, cycles, limits, scenarios, defaults", body = crate::sim::presets::Catalog)))]
+pub async fn presets() -> Json<crate::sim::presets::Catalog> {
     Json(crate::sim::presets::catalog())
 }
 

@@ -52,6 +52,16 @@ pub struct AppState {
         handlers::readyz,
         handlers::metrics,
     ),
+    components(schemas(
+        crate::sim::request::SimulateRequest,
+        crate::sim::request::SimulationResult,
+        crate::sim::rig::WheelCurveRequest,
+        crate::sim::rig::WheelCurve,
+        crate::study::StudySpec,
+        crate::study::CaseResult,
+        crate::study::report::StudyReport,
+        crate::sim::validate::ValidationErrors,
+    )),
     tags(
         (name = "OGC API – Processes", description = "OGC API – Processes – Part 1: Core"),
         (name = "tilth", description = "tilth's additions"),

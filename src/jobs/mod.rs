@@ -7,7 +7,6 @@
 //! channel, so a simulation never occupies a tokio worker thread and the API stays responsive
 //! while both cores simulate.
 
-pub mod adapter;
 pub mod metrics;
 pub mod process;
 pub mod series;
@@ -26,8 +25,9 @@ use serde_json::{Value, json};
 use tokio::sync::{Notify, Semaphore, broadcast, oneshot, watch};
 
 use self::metrics::Metrics;
-use self::process::{InputError, JobContext, JobFailure, Process};
+use self::process::{JobContext, JobFailure, Process};
 use self::status::{now_ms, status_info};
+use crate::sim::validate::{Code, FieldError};
 use crate::store::{
     Finish, Heartbeat, JobRow, Kind, NewJob, SeriesBlob, Status, Store, StoreError,
 };
@@ -74,7 +74,7 @@ pub fn default_workers() -> usize {
 #[derive(Debug)]
 pub enum SubmitError {
     NoSuchProcess(String),
-    Invalid(Vec<InputError>),
+    Invalid(Vec<FieldError>),
     QueueFull { retry_after_s: u64 },
     ShuttingDown,
     Store(StoreError),
@@ -935,7 +935,7 @@ fn lower_priority() {
 pub fn has_series(row: &JobRow) -> bool {
     row.status == Status::Successful
         && row.process_id == simulate::ID
-        && row.inputs["scenario"]["numerics"]["series_interval_s"].is_number()
+        && row.inputs["output"]["series_interval_s"].is_number()
 }
 
 /// The HTTP status a failed job's results answer with.
@@ -946,7 +946,7 @@ fn failure_status(code: &str) -> u16 {
     }
 }
 
-fn check_subscriber(s: &Subscriber) -> Vec<InputError> {
+fn check_subscriber(s: &Subscriber) -> Vec<FieldError> {
     let mut errors = Vec::new();
     for (name, uri) in [
         ("successUri", &s.success_uri),
@@ -958,9 +958,9 @@ fn check_subscriber(s: &Subscriber) -> Vec<InputError> {
                 .map(|u| u.scheme() != "http" || u.host().is_none())
                 .unwrap_or(true)
         {
-            errors.push(InputError::new(
+            errors.push(FieldError::new(
                 format!("/subscriber/{name}"),
-                "invalid_uri",
+                Code::UnknownValue,
                 format!("must be an absolute http:// URI, got {u:?}"),
             ));
         }

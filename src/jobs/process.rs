@@ -1,8 +1,9 @@
 //! The seam between the job service and the simulation library: a [`Process`] validates and
 //! normalizes its inputs, and executes a normalized request on a simulation thread.
 
-use serde::Serialize;
-use serde_json::Value;
+use serde_json::{Map, Value, json};
+
+use crate::sim::validate::FieldError;
 
 /// A process as `GET /processes/{id}` describes it.
 #[derive(Debug, Clone)]
@@ -16,31 +17,6 @@ pub struct ProcessDescription {
     pub inputs: Value,
     /// Output id → `{title, description, schema}`.
     pub outputs: Value,
-}
-
-/// One problem with the inputs, as problem+json's `errors` lists it.
-#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
-pub struct InputError {
-    /// JSON pointer into the request body, e.g. `/inputs/scenario/robot/mass_kg`.
-    pub pointer: String,
-    /// Machine-readable code, e.g. `out_of_range`, `unknown_field`, `unknown_preset`.
-    pub code: String,
-    pub reason: String,
-    /// The bound that was violated, when there is one (e.g. `{"min": 0, "max": 0.4}`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[schema(value_type = Option<Object>)]
-    pub limit: Option<Value>,
-}
-
-impl InputError {
-    pub fn new(pointer: impl Into<String>, code: &str, reason: impl Into<String>) -> Self {
-        InputError {
-            pointer: pointer.into(),
-            code: code.to_owned(),
-            reason: reason.into(),
-            limit: None,
-        }
-    }
 }
 
 /// A validated request.
@@ -94,7 +70,7 @@ pub trait Process: Send + Sync + 'static {
     fn id(&self) -> &'static str;
     fn description(&self) -> ProcessDescription;
     /// Validates and normalizes the `inputs` object of an execute request; every problem at once.
-    fn prepare(&self, inputs: &Value) -> Result<Prepared, Vec<InputError>>;
+    fn prepare(&self, inputs: &Value) -> Result<Prepared, Vec<FieldError>>;
     /// Runs a normalized request (a leaf process). Called on a simulation thread, never on the
     /// async runtime.
     fn execute(
@@ -117,6 +93,42 @@ pub trait Process: Send + Sync + 'static {
             detail: format!("{} has no sub-requests", self.id()),
         })
     }
+}
+
+/// OGC input descriptions of the fields of a contract type (`SimulateRequest`,
+/// `WheelCurveRequest`): each field's JSON Schema as the library generates it (its ranges
+/// included), with the definitions it refers to; `minOccurs` 1 for the required fields.
+pub fn inputs_of(root: &str) -> Value {
+    let full = crate::sim::schema::json_schema(root);
+    let defs = full["$defs"].clone();
+    let required: Vec<&str> = defs[root]["required"]
+        .as_array()
+        .map(|a| a.iter().filter_map(Value::as_str).collect())
+        .unwrap_or_default();
+    let mut inputs = Map::new();
+    if let Some(props) = defs[root]["properties"].as_object() {
+        for (name, schema) in props {
+            let mut schema = schema.clone();
+            let description = schema
+                .get("description")
+                .cloned()
+                .unwrap_or_else(|| json!(""));
+            if let Some(m) = schema.as_object_mut() {
+                m.insert("$defs".into(), defs.clone());
+            }
+            inputs.insert(
+                name.clone(),
+                json!({
+                    "title": name,
+                    "description": description,
+                    "schema": schema,
+                    "minOccurs": i32::from(required.contains(&name.as_str())),
+                    "maxOccurs": 1,
+                }),
+            );
+        }
+    }
+    Value::Object(inputs)
 }
 
 /// Serializes `v` with object keys sorted at every level: the canonical text a key is hashed from
@@ -163,7 +175,7 @@ pub fn request_key(process: &str, normalized: &Value) -> String {
     let mut h = Sha256::new();
     h.update(process.as_bytes());
     h.update([0]);
-    h.update(crate::sim::MODEL_VERSION.as_bytes());
+    h.update(crate::sim::request::MODEL_VERSION.as_bytes());
     h.update([0]);
     h.update(canonical_json(normalized).as_bytes());
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()

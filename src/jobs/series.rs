@@ -25,28 +25,12 @@ pub struct Columns {
 }
 
 impl Columns {
-    /// `time_s` and the chosen channels (all when `None`), in the library's column order.
-    pub fn from_series(s: &Series, channels: Option<&[String]>) -> Columns {
-        let keep: Vec<usize> = Series::COLUMNS
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| **c == TIME || channels.is_none_or(|ch| ch.iter().any(|x| x == *c)))
-            .map(|(i, _)| i)
-            .collect();
-        let mut data = vec![Vec::with_capacity(s.len()); keep.len()];
-        for r in 0..s.len() {
-            let row = s.row(r);
-            for (d, &i) in data.iter_mut().zip(&keep) {
-                d.push(row[i]);
-            }
-        }
+    /// The recorded channels of a run's series, in its column order (`time_s` first).
+    pub fn from_series(s: &Series) -> Columns {
         Columns {
             interval_s: s.interval_s,
-            names: keep
-                .iter()
-                .map(|&i| Series::COLUMNS[i].to_owned())
-                .collect(),
-            data,
+            names: s.columns.iter().map(|c| c.name.clone()).collect(),
+            data: s.columns.iter().map(|c| c.values.clone()).collect(),
         }
     }
 
@@ -179,22 +163,9 @@ impl Columns {
     }
 }
 
-/// The unit a column's name carries in its suffix ("1" for dimensionless).
+/// A channel's unit, as the library documents it ("1" = dimensionless).
 pub fn unit(name: &str) -> &'static str {
-    const SUFFIXES: [(&str, &str); 8] = [
-        ("_kmh", "km/h"),
-        ("_nm", "N·m"),
-        ("_rad", "rad"),
-        ("_s", "s"),
-        ("_m", "m"),
-        ("_n", "N"),
-        ("_w", "W"),
-        ("_a", "A"),
-    ];
-    SUFFIXES
-        .iter()
-        .find(|(s, _)| name.ends_with(s))
-        .map_or("1", |(_, u)| u)
+    crate::sim::outcome::channel_info(name).map_or("", |c| c.unit)
 }
 
 #[cfg(test)]
@@ -221,8 +192,10 @@ mod tests {
         let s = back.select(Some(&["soc".into()]), 10).unwrap();
         assert_eq!(s.names, ["time_s", "soc"]);
         assert_eq!(s.rows(), 10);
-        assert!(s.to_csv().starts_with("time_s [s],soc [1]\n"));
-        assert_eq!(unit("motor_torque_front_nm"), "N·m");
-        assert_eq!(unit("force_x_front_n"), "N");
+        assert_eq!(
+            s.to_csv().lines().next(),
+            Some(format!("time_s [s],soc [{}]", unit("soc")).as_str())
+        );
+        assert_eq!(unit("time_s"), "s");
     }
 }

@@ -1,21 +1,21 @@
-//! The `study` process: a grid or a list of cases, each one `simulate` job (deduplicated like
-//! any other), combined into the study's success matrices, statistics, trends and ranges
-//! (`tilth::study::report`), every matrix cell linking to the job that answers it.
-//!
-//! TEMPORARY ADAPTER over today's `study::StudySpec` (untagged grid / case list, or the string
-//! `"paper"`) until the tagged study specs of the contract land on main.
+//! The `study` process: a `StudySpec` — its variants are the process's inputs, exactly one of
+//! `grid`, `cases` or `paper` — expanded by the library (`study::expand`) into one `simulate`
+//! job per case (deduplicated like any other, so a resumed study creates only its missing
+//! cases), combined into the library's `StudyReport`, every matrix cell linking to its job.
 
 use serde_json::{Value, json};
 
-use super::adapter;
 use super::process::{
-    InputError, JobContext, JobFailure, JobOutput, Prepared, Process, ProcessDescription,
-    SubRequest, request_key,
+    JobContext, JobFailure, JobOutput, Prepared, Process, ProcessDescription, SubRequest,
+    request_key,
 };
 use super::{API_ROOT, simulate};
-use crate::sim::calibrate::Effort;
-use crate::sim::{self, Outcome};
-use crate::study::{self, CaseResult, StudySpec, paper, report};
+use crate::sim::Outcome;
+use crate::sim::request::{MODEL_VERSION, SimulationResult};
+use crate::sim::schema;
+use crate::sim::validate::FieldError;
+use crate::study::report::{self, StudyReport};
+use crate::study::{self, CaseResult, StudySpec};
 
 pub const ID: &str = "study";
 
@@ -27,113 +27,43 @@ impl Process for Study {
     }
 
     fn description(&self) -> ProcessDescription {
+        let input = |root: &str, title: &str, description: &str| json!({"title": title, "description": description, "schema": schema::json_schema(root), "minOccurs": 0, "maxOccurs": 1});
         ProcessDescription {
             title: "Study",
-            description: "Many calibrated cases (a grid of robots × soils × depths × speeds, a list of cases, or \"paper\": the published study's 120 cases), each run as its own simulate job, combined into success matrices, Wh/km statistics, trends and ranges. Asynchronous only.",
-            version: sim::MODEL_VERSION.to_owned(),
+            description: "Many calibrated cases, each run as its own simulate job, combined into success matrices, energy statistics, trends and ranges. Give exactly one of the inputs grid, cases and paper (a StudySpec). Asynchronous only.",
+            version: MODEL_VERSION.to_owned(),
             sync: false,
             inputs: json!({
-                "study": {
-                    "title": "Study",
-                    "description": "\"paper\"; a grid {robots, soils, target_depths_m | set_depths_m, speeds_kmh, overrides, p_gain}; or {cases: [{scenario, target_depth_m, p_gain}]}.",
-                    "schema": {"oneOf": [
-                        {"type": "string", "enum": ["paper"]},
-                        {"type": "object", "required": ["robots", "soils", "speeds_kmh"], "additionalProperties": false, "properties": {
-                            "robots": {"type": "array", "items": {"type": "string"}, "minItems": 1},
-                            "soils": {"type": "array", "items": {"type": "string"}, "minItems": 1},
-                            "target_depths_m": {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": 0.4}},
-                            "set_depths_m": {"type": "array", "items": {"type": "number"}},
-                            "speeds_kmh": {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}, "minItems": 1},
-                            "overrides": simulate::scenario_schema(),
-                            "p_gain": simulate::gain_schema()
-                        }},
-                        {"type": "object", "required": ["cases"], "additionalProperties": false, "properties": {
-                            "cases": {"type": "array", "minItems": 1, "items": {"type": "object", "required": ["scenario"], "additionalProperties": false, "properties": {
-                                "scenario": simulate::scenario_schema(),
-                                "target_depth_m": {"type": "number", "minimum": 0, "maximum": 0.4},
-                                "p_gain": simulate::gain_schema()
-                            }}}
-                        }}
-                    ]},
-                    "minOccurs": 1, "maxOccurs": 1
-                }
+                "grid": input("Grid", "Grid", "robots × soils × depths × speeds, with overrides for every case"),
+                "cases": input("CaseList", "Cases", "an explicit list of simulation requests"),
+                "paper": input("PaperStudy", "The paper's study", "the published study's 120 cases (overrides vary it), compared with the published figures"),
             }),
             outputs: json!({
-                "report": {"title": "Study report", "description": "cases (each with its job), matrices and cell_jobs (the job of every matrix cell), statistics, trends, soil_trends, ranges.", "schema": {"type": "object"}}
+                "report": {"title": "Study report", "schema": schema::json_schema("StudyReport")},
+                "cases": {"title": "Case results", "description": "every case's result with the job that answers it (`job`)", "schema": {"type": "array", "items": schema::json_schema("CaseResult")}},
+                "cell_jobs": {"title": "Jobs of the matrix cells", "description": "per matrix (robot, soil): jobs[row][column], the href of the job of each cell", "schema": {"type": "array"}}
             }),
         }
     }
 
-    fn prepare(&self, inputs: &Value) -> Result<Prepared, Vec<InputError>> {
-        let Value::Object(map) = inputs else {
-            return Err(vec![InputError::new(
-                "/inputs",
-                "invalid_type",
-                "must be an object",
-            )]);
-        };
-        let mut errors: Vec<InputError> = map
-            .keys()
-            .filter(|k| *k != "study")
-            .map(|k| {
-                InputError::new(
-                    format!("/inputs/{k}"),
-                    "unknown_field",
-                    "unknown input; expected study",
-                )
-            })
-            .collect();
-        let spec = match map.get("study") {
-            None => {
-                errors.push(InputError::new("/inputs/study", "required", "is required"));
-                None
-            }
-            Some(Value::String(s)) if s == "paper" => Some(paper::study()),
-            Some(v @ Value::Object(_)) => match serde_json::from_value::<StudySpec>(v.clone()) {
-                Ok(s) => Some(s),
-                Err(e) => {
-                    errors.push(InputError::new(
-                        "/inputs/study",
-                        "invalid_value",
-                        format!("not a study (a grid or a case list): {e}"),
-                    ));
-                    None
-                }
-            },
-            Some(_) => {
-                errors.push(InputError::new(
-                    "/inputs/study",
-                    "invalid_type",
-                    "must be \"paper\", a grid or a case list",
-                ));
-                None
-            }
-        };
-        if !errors.is_empty() {
-            return Err(errors);
-        }
-        let cases = study::expand(&spec.expect("no errors")).map_err(|e| {
-            e.errors
-                .iter()
-                .map(|f| adapter::input_error("/inputs/study", f))
-                .collect::<Vec<_>>()
-        })?;
+    fn prepare(&self, inputs: &Value) -> Result<Prepared, Vec<FieldError>> {
+        let spec = StudySpec::from_json(inputs).map_err(|e| e.under("/inputs").errors)?;
+        let cases = study::expand(&spec).map_err(|e| e.under("/inputs").errors)?;
         let cases: Vec<Value> = cases
             .iter()
             .map(|c| {
-                let mut scenario = c.scenario.clone();
-                if let sim::calibrate::GainChoice::Fixed(g) = c.p_gain {
-                    scenario.controller.p_gain = g;
-                }
                 json!({
                     "robot": c.robot,
                     "soil": c.soil,
                     "target_depth_m": c.target_depth_m,
-                    "inputs": simulate::inputs_for(&scenario, c.target_depth_m, c.p_gain),
+                    "request": c.request.normalized(),
                 })
             })
             .collect();
-        let normalized = json!({ "cases": cases });
+        let normalized = json!({
+            "with_paper": matches!(spec, StudySpec::Paper(_)),
+            "cases": cases,
+        });
         Ok(Prepared {
             key: request_key(ID, &normalized),
             normalized,
@@ -148,18 +78,15 @@ impl Process for Study {
     }
 
     fn fan_out(&self, normalized: &Value) -> Option<Vec<SubRequest>> {
+        let cases = normalized["cases"].as_array().cloned().unwrap_or_default();
         Some(
-            normalized["cases"]
-                .as_array()
-                .map(|a| {
-                    a.iter()
-                        .map(|c| SubRequest {
-                            process: simulate::ID,
-                            inputs: c["inputs"].clone(),
-                        })
-                        .collect()
+            cases
+                .into_iter()
+                .map(|c| SubRequest {
+                    process: simulate::ID,
+                    inputs: c["request"].clone(),
                 })
-                .unwrap_or_default(),
+                .collect(),
         )
     }
 
@@ -177,28 +104,34 @@ impl Process for Study {
             )));
         }
         let mut results = Vec::with_capacity(cases.len());
-        for (i, (c, (_, r))) in cases.iter().zip(parts).enumerate() {
-            let outcome: Outcome = serde_json::from_value(r["outcome"].clone())
-                .map_err(|e| bad(format!("case {i}: {e}")))?;
-            let calibration: Effort = serde_json::from_value(r["calibration"]["effort"].clone())
+        for (i, (c, (_, doc))) in cases.iter().zip(parts).enumerate() {
+            let r: SimulationResult = serde_json::from_value(doc["result"].clone())
                 .map_err(|e| bad(format!("case {i}: {e}")))?;
             results.push(CaseResult {
+                case_index: i,
                 robot: c["robot"].as_str().unwrap_or("custom").to_owned(),
                 soil: c["soil"].as_str().unwrap_or("custom").to_owned(),
                 target_depth_m: c["target_depth_m"].as_f64(),
-                speed_kmh: c["inputs"]["scenario"]["cycle"]["speed_kmh"]
+                target_speed_kmh: c["request"]["scenario"]["cycle"]["speed_kmh"]
                     .as_f64()
                     .unwrap_or(f64::NAN),
-                set_depth_m: r["set_depth_m"].as_f64().unwrap_or(f64::NAN),
-                calibration,
-                wall_time_s: r["wall_time_s"].as_f64().unwrap_or(0.0),
-                outcome,
+                set_depth_m: r.calibration.set_depth_m,
+                depth_calibration: r.calibration.depth,
+                gain_search: r.calibration.gain,
+                effort: r.calibration.effort,
+                wall_time_s: doc["run"]["wall_time_s"].as_f64().unwrap_or(0.0),
+                outcome: Outcome {
+                    series: None,
+                    ..r.outcome
+                },
             });
         }
+        let with_paper = normalized["with_paper"].as_bool().unwrap_or(false);
+        let report = StudyReport::assemble(&results, with_paper);
         let href = |id: &str| format!("{API_ROOT}/jobs/{id}");
-        let matrices = report::matrices(&results);
         // The job of every cell, in the matrices' shape.
-        let cell_jobs: Vec<Value> = matrices
+        let cell_jobs: Vec<Value> = report
+            .matrices
             .iter()
             .map(|m| {
                 let rows: Vec<Vec<Option<String>>> = m
@@ -214,7 +147,7 @@ impl Process for Study {
                                         c.robot == m.robot
                                             && c.soil == m.soil
                                             && (report::depth_of(c) - d).abs() < 1e-9
-                                            && (c.speed_kmh - v).abs() < 1e-9
+                                            && (c.target_speed_kmh - v).abs() < 1e-9
                                     })
                                     .map(|i| href(&parts[i].0))
                             })
@@ -224,7 +157,7 @@ impl Process for Study {
                 json!({"robot": m.robot, "soil": m.soil, "jobs": rows})
             })
             .collect();
-        let case_list: Vec<Value> = results
+        let cases: Vec<Value> = results
             .iter()
             .zip(parts)
             .map(|(c, (id, _))| {
@@ -233,17 +166,6 @@ impl Process for Study {
                 v
             })
             .collect();
-        let simulated: f64 = results.iter().map(|c| c.calibration.simulated_s).sum();
-        Ok(json!({"report": {
-            "cases": case_list,
-            "matrices": matrices,
-            "cell_jobs": cell_jobs,
-            "statistics": report::statistics(&results),
-            "trends": report::trends(&results),
-            "soil_trends": report::soil_trends(&results),
-            "ranges": report::ranges(&results),
-            "simulated_s": simulated,
-            "model_version": sim::MODEL_VERSION,
-        }}))
+        Ok(json!({"report": report, "cases": cases, "cell_jobs": cell_jobs}))
     }
 }

@@ -2,46 +2,71 @@
 //! matrices, Wh/km statistics, trends and, for the paper's study, the comparison with its
 //! published figures.
 //!
-//! This layer sits on the pure core (`sim`): it adds parallelism (a rayon pool), progress and
-//! cancellation across cases; no I/O.
+//! This layer sits on the pure core (`sim`): it adds parallelism (on the caller's rayon pool),
+//! a result stream and cancellation across cases; no I/O.
 
 pub mod paper;
 pub mod report;
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 
-use crate::sim::calibrate::{self, DepthChoice, Effort, GainChoice};
-use crate::sim::scenario::{FieldError, Scenario, ScenarioError};
-use crate::sim::{Flow, Outcome, Progress, SimError, spec};
+use crate::sim::calibrate::{DepthCalibration, Effort, GainSearch};
+use crate::sim::presets::{RobotPreset, SoilPreset};
+use crate::sim::request::{self, GainChoice, SimulateRequest, ValidRequest};
+use crate::sim::scenario::{CyclePatch, ImplementPatch, RobotPatch, SoilPatch};
+use crate::sim::spec::{PartSpec, ScenarioSpec};
+use crate::sim::validate::{Bound, Checker, Code, FieldError, ValidationErrors};
+use crate::sim::{Flow, Outcome, Progress, SimError};
 
-/// A study as a user writes it: a grid, or an explicit list of cases.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+/// Most cases one study may have.
+pub const MAX_CASES: usize = 1000;
+
+/// A study as a user writes it: exactly one of `grid`, `cases` or `paper`, e.g.
+/// `{"grid": {"robots": ["rwd2"], …}}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum StudySpec {
+    /// Robots × soils × depths × speeds.
     Grid(Grid),
+    /// An explicit list of simulation requests.
     Cases(CaseList),
+    /// The paper's 120 cases: 5 robots × 2 soils × 5/10/15 cm actual depth × 4/6/8/10 km/h,
+    /// each calibrated to its depth with its lowest succeeding gain; compared with the
+    /// published figures.
+    Paper(PaperStudy),
 }
 
-/// Robots × soils × target depths × speeds, with overrides applied to every case.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// The paper's study; `overrides` vary it (options, maps, gains) for a comparison.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PaperStudy {
+    /// A scenario spec merged into every case, as in a grid.
+    #[serde(default)]
+    pub overrides: ScenarioSpec,
+}
+
+/// Robots × soils × depths × speeds, with overrides applied to every case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Grid {
-    pub robots: Vec<String>,
-    pub soils: Vec<String>,
-    /// Actual average tine depths to calibrate for; `set_depths_m` uses set depths instead.
-    #[serde(default)]
+    pub robots: Vec<RobotPreset>,
+    pub soils: Vec<SoilPreset>,
+    /// Actual average tine depths to calibrate for; give this or `set_depths_m`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub target_depths_m: Vec<f64>,
-    #[serde(default)]
+    /// Set depths, used as they are.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub set_depths_m: Vec<f64>,
     pub speeds_kmh: Vec<f64>,
-    /// A scenario spec merged into every case (e.g. `{"controller": {"awd_rear_bias": 1.4}}`).
+    /// A scenario spec merged into every case (e.g. `{"controller": {"awd_rear_bias": 1.4}}`);
+    /// its `robot` and `soil` may patch the grid's presets but not name others.
     #[serde(default)]
-    pub overrides: Option<Value>,
-    /// `"auto"` (default) or a fixed gain.
+    pub overrides: ScenarioSpec,
+    /// `"auto"` (default) or a fixed gain for every case.
     #[serde(default = "auto")]
     pub p_gain: GainChoice,
 }
@@ -50,177 +75,300 @@ fn auto() -> GainChoice {
     GainChoice::AUTO
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// An explicit list of cases.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CaseList {
-    pub cases: Vec<CaseInput>,
+    pub cases: Vec<SimulateRequest>,
 }
 
-/// One explicit case: a scenario spec and, optionally, the actual depth to calibrate for.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CaseInput {
-    pub scenario: Value,
-    #[serde(default)]
-    pub target_depth_m: Option<f64>,
-    #[serde(default = "auto")]
-    pub p_gain: GainChoice,
-}
-
-/// A resolved, validated case ready to run.
+/// A validated case ready to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Case {
-    /// The robot's and soil's preset names ("custom" for a robot or soil given in full).
+    /// The robot's and soil's preset names (`custom` for a robot or soil given in full).
     pub robot: String,
     pub soil: String,
     pub target_depth_m: Option<f64>,
-    pub scenario: Scenario,
-    pub p_gain: GainChoice,
+    pub request: ValidRequest,
 }
 
-/// The result of one case, flat: labels, calibration and every outcome field.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// The result of one case: its labels, what the calibration found, and the outcome (without
+/// its series).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct CaseResult {
+    /// Position of the case in the study's list of cases (0-based).
+    pub case_index: usize,
+    /// The robot's and soil's preset names ("custom" for one given in full).
     pub robot: String,
     pub soil: String,
+    /// The actual average tine depth the case was calibrated for [m]; `null`: the set depth was
+    /// used as given.
     pub target_depth_m: Option<f64>,
-    pub speed_kmh: f64,
+    /// Target (cruise) speed of the cycle [km/h].
+    pub target_speed_kmh: f64,
+    /// The set tine depth the case ran with [m].
     pub set_depth_m: f64,
-    pub calibration: Effort,
+    /// The depth calibration, when the case asked for a target depth.
+    pub depth_calibration: Option<DepthCalibration>,
+    /// The gain search, when the case asked for `"auto"`.
+    pub gain_search: Option<GainSearch>,
+    /// Runs and simulated time of the case, calibration included.
+    pub effort: Effort,
+    /// Wall-clock time of the case [s] (the only number that is not reproducible).
     pub wall_time_s: f64,
-    #[serde(flatten)]
     pub outcome: Outcome,
+}
+
+/// What a study run returns: the finished cases, in case order, and whether it was cancelled
+/// (then only the cases finished by then are there).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct StudyRun {
+    pub results: Vec<CaseResult>,
+    pub cancelled: bool,
 }
 
 /// Why a study did not produce results.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StudyError {
     #[error(transparent)]
-    Invalid(#[from] ScenarioError),
-    #[error("the study was cancelled")]
-    Cancelled,
+    Invalid(#[from] ValidationErrors),
 }
 
-fn part_name(spec: &Value, part: &str) -> String {
-    match spec.get(part) {
-        Some(Value::String(s)) => s.clone(),
-        Some(Value::Object(o)) => o
-            .get("preset")
-            .and_then(Value::as_str)
-            .unwrap_or("custom")
-            .to_owned(),
-        _ => "custom".to_owned(),
+impl StudySpec {
+    /// Parses a JSON value, naming the offending field on failure.
+    pub fn from_json(value: &serde_json::Value) -> Result<Self, ValidationErrors> {
+        Ok(crate::sim::validate::parse(value)?)
+    }
+
+    /// The simulation requests of the study, unvalidated, with the pointer of the field each
+    /// comes from, and the errors of the study's own fields (a grid's axes).
+    pub fn requests(&self) -> (Vec<(String, SimulateRequest)>, Vec<FieldError>) {
+        match self {
+            StudySpec::Grid(g) => g.requests("/grid"),
+            StudySpec::Paper(p) => paper::grid(&p.overrides).requests("/paper"),
+            StudySpec::Cases(list) => (
+                list.cases
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| (format!("/cases/{i}"), c.clone()))
+                    .collect(),
+                Vec::new(),
+            ),
+        }
     }
 }
 
-fn prefixed(e: ScenarioError, prefix: &str) -> ScenarioError {
-    ScenarioError {
-        errors: e
-            .errors
-            .into_iter()
-            .map(|f| FieldError::new(format!("{prefix}.{}", f.field), f.reason))
-            .collect(),
-    }
-}
+/// A grid's speed or depth: the ranges of the scenario's own fields.
+const GRID_SPEED: Bound = Bound::closed(0.1, 25.0);
+const GRID_DEPTH: Bound = Bound::up_to(2.0);
 
-/// Expands and validates a study spec into its cases; every error names the case.
-pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
-    let mut cases = Vec::new();
-    let mut errors = Vec::new();
-    match study {
-        StudySpec::Grid(g) => {
-            let depths: Vec<(Option<f64>, Option<f64>)> = match (
-                g.target_depths_m.is_empty(),
-                g.set_depths_m.is_empty(),
-            ) {
-                (false, true) => g.target_depths_m.iter().map(|&d| (Some(d), None)).collect(),
-                (true, false) => g.set_depths_m.iter().map(|&d| (None, Some(d))).collect(),
-                _ => return Err(FieldError::new(
-                    "target_depths_m",
+impl Grid {
+    /// The cases of the grid's valid values, and the errors of the invalid ones.
+    fn requests(&self, at: &str) -> (Vec<(String, SimulateRequest)>, Vec<FieldError>) {
+        let mut c = Checker::default();
+        for (field, n) in [
+            ("robots", self.robots.len()),
+            ("soils", self.soils.len()),
+            ("speeds_kmh", self.speeds_kmh.len()),
+        ] {
+            if n == 0 {
+                c.fail(
+                    format!("{at}/{field}"),
+                    Code::Required,
+                    "must list at least one value",
+                );
+            }
+        }
+        let depths: Vec<(Option<f64>, Option<f64>)> = match (
+            self.target_depths_m.is_empty(),
+            self.set_depths_m.is_empty(),
+        ) {
+            (false, true) => self
+                .target_depths_m
+                .iter()
+                .map(|&d| (Some(d), None))
+                .collect(),
+            (true, false) => self.set_depths_m.iter().map(|&d| (None, Some(d))).collect(),
+            _ => {
+                c.fail(
+                    format!("{at}/target_depths_m"),
+                    Code::Inconsistent,
                     "give exactly one of target_depths_m and set_depths_m, with at least one depth",
+                );
+                Vec::new()
+            }
+        };
+        // Only the valid values of an axis make cases, so that the overrides are checked too.
+        let speeds: Vec<f64> = (self.speeds_kmh.iter().enumerate())
+            .filter(|&(i, &v)| c.range(format!("{at}/speeds_kmh/{i}"), v, GRID_SPEED))
+            .map(|(_, &v)| v)
+            .collect();
+        let name = if self.target_depths_m.is_empty() {
+            "set_depths_m"
+        } else {
+            "target_depths_m"
+        };
+        let depths: Vec<(Option<f64>, Option<f64>)> = (depths.into_iter().enumerate())
+            .filter(|&(i, (t, s))| {
+                c.range(
+                    format!("{at}/{name}/{i}"),
+                    t.or(s).unwrap_or(0.0),
+                    GRID_DEPTH,
                 )
-                .into()),
-            };
-            for (field, n) in [
-                ("robots", g.robots.len()),
-                ("soils", g.soils.len()),
-                ("speeds_kmh", g.speeds_kmh.len()),
-            ] {
-                if n == 0 {
-                    errors.push(FieldError::new(field, "must list at least one value"));
-                }
-            }
-            for (i, (target, _)) in depths.iter().enumerate() {
-                if let Some(t) = target
-                    && !(t.is_finite() && (0.0..=0.4).contains(t))
-                {
-                    errors.push(FieldError::new(
-                        format!("target_depths_m[{i}]"),
-                        format!("must be between 0 and 0.4 m, got {t}"),
-                    ));
-                }
-            }
-            if !errors.is_empty() {
-                return Err(ScenarioError { errors });
-            }
-            for robot in &g.robots {
-                for soil in &g.soils {
-                    for (target, set) in &depths {
-                        for speed in &g.speeds_kmh {
-                            let mut v = g
-                                .overrides
-                                .clone()
-                                .unwrap_or_else(|| Value::Object(Default::default()));
-                            if !v.is_object() {
-                                return Err(FieldError::new(
-                                    "overrides",
-                                    "must be a scenario object",
-                                )
-                                .into());
-                            }
-                            let mut own = serde_json::json!({"robot": robot, "soil": soil, "cycle": {"speed_kmh": speed}, "numerics": {"series_interval_s": null}});
-                            if let Some(set) = set {
-                                own["implement"] = serde_json::json!({"set_depth_m": set});
-                            }
-                            // A fixed gain is validated with the rest of the case.
-                            if let GainChoice::Fixed(g) = g.p_gain {
-                                own["controller"] = serde_json::json!({"p_gain": g});
-                            }
-                            spec::merge(&mut v, &own);
-                            let label = format!(
-                                "case {robot}/{soil}/{}/{speed} km/h",
-                                target.or(*set).unwrap_or(f64::NAN)
-                            );
-                            match spec::resolve(&v) {
-                                Ok(scenario) => cases.push(Case {
-                                    robot: robot.clone(),
-                                    soil: soil.clone(),
-                                    target_depth_m: *target,
-                                    scenario,
-                                    p_gain: g.p_gain,
-                                }),
-                                Err(e) => errors.extend(prefixed(e, &label).errors),
-                            }
-                        }
+            })
+            .map(|(_, d)| d)
+            .collect();
+        if matches!(self.overrides.robot, Some(PartSpec::Preset(_)))
+            || matches!(&self.overrides.robot, Some(PartSpec::Patch(p)) if p.preset.is_some())
+        {
+            c.fail(
+                format!("{at}/overrides/robot"),
+                Code::Inconsistent,
+                "must not name a preset: the grid's robots do",
+            );
+        }
+        if matches!(self.overrides.soil, Some(PartSpec::Preset(_)))
+            || matches!(&self.overrides.soil, Some(PartSpec::Patch(p)) if p.preset.is_some())
+        {
+            c.fail(
+                format!("{at}/overrides/soil"),
+                Code::Inconsistent,
+                "must not name a preset: the grid's soils do",
+            );
+        }
+        let total = self.robots.len() * self.soils.len() * depths.len() * speeds.len();
+        if total > MAX_CASES {
+            c.fail(
+                at,
+                Code::TooLarge,
+                format!("has {total} cases; at most {MAX_CASES} are allowed"),
+            );
+            return (Vec::new(), c.errors);
+        }
+        let mut out = Vec::with_capacity(total);
+        for &robot in &self.robots {
+            for &soil in &self.soils {
+                for &(target, set) in &depths {
+                    for &speed in &speeds {
+                        out.push((
+                            format!("{at}/overrides"),
+                            self.case(robot, soil, target, set, speed),
+                        ));
                     }
                 }
             }
         }
-        StudySpec::Cases(list) => {
-            for (i, c) in list.cases.iter().enumerate() {
-                let mut v = c.scenario.clone();
-                if let (GainChoice::Fixed(g), true) = (c.p_gain, v.is_object()) {
-                    spec::merge(&mut v, &serde_json::json!({"controller": {"p_gain": g}}));
-                }
-                match spec::resolve(&v) {
-                    Ok(scenario) => cases.push(Case {
-                        robot: part_name(&c.scenario, "robot"),
-                        soil: part_name(&c.scenario, "soil"),
-                        target_depth_m: c.target_depth_m,
-                        scenario,
-                        p_gain: c.p_gain,
-                    }),
-                    Err(e) => errors.extend(prefixed(e, &format!("cases[{i}].scenario")).errors),
+        (out, c.errors)
+    }
+
+    /// One case of the grid: the overrides with the grid's robot, soil, depth and speed.
+    fn case(
+        &self,
+        robot: RobotPreset,
+        soil: SoilPreset,
+        target: Option<f64>,
+        set: Option<f64>,
+        speed: f64,
+    ) -> SimulateRequest {
+        let mut spec = self.overrides.clone();
+        let patch_of = |part: &Option<PartSpec<RobotPreset, RobotPatch>>| match part {
+            Some(PartSpec::Patch(p)) => p.clone(),
+            _ => RobotPatch::default(),
+        };
+        spec.robot = Some(PartSpec::Patch(RobotPatch {
+            preset: Some(robot),
+            ..patch_of(&spec.robot)
+        }));
+        let soil_patch = match &spec.soil {
+            Some(PartSpec::Patch(p)) => p.clone(),
+            _ => SoilPatch::default(),
+        };
+        spec.soil = Some(PartSpec::Patch(SoilPatch {
+            preset: Some(soil),
+            ..soil_patch
+        }));
+        let mut cycle = match &spec.cycle {
+            Some(PartSpec::Patch(p)) => p.clone(),
+            Some(PartSpec::Preset(n)) => CyclePatch {
+                preset: Some(*n),
+                ..Default::default()
+            },
+            None => CyclePatch::default(),
+        };
+        cycle.speed_kmh = Some(speed);
+        spec.cycle = Some(PartSpec::Patch(cycle));
+        if let Some(set) = set {
+            let mut implement = match &spec.implement {
+                Some(PartSpec::Patch(p)) => p.clone(),
+                Some(PartSpec::Preset(n)) => ImplementPatch {
+                    preset: Some(*n),
+                    ..Default::default()
+                },
+                None => ImplementPatch::default(),
+            };
+            implement.set_depth_m = Some(set);
+            spec.implement = Some(PartSpec::Patch(implement));
+        }
+        SimulateRequest {
+            scenario: spec,
+            target_depth_m: target,
+            p_gain: Some(self.p_gain),
+            output: request::OutputOptions {
+                series_interval_s: None,
+                channels: None,
+            },
+        }
+    }
+}
+
+/// Expands and validates a study into its cases; every error names the field it comes from
+/// (`/cases/3/scenario/robot/mass_kg`, `/grid/speeds_kmh/2`, `/grid/overrides/…`).
+pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ValidationErrors> {
+    let (requests, mut errors) = study.requests();
+    if requests.len() > MAX_CASES {
+        return Err(FieldError::new(
+            "/cases",
+            Code::TooLarge,
+            format!(
+                "has {} cases; at most {MAX_CASES} are allowed",
+                requests.len()
+            ),
+        )
+        .into());
+    }
+    let mut cases = Vec::with_capacity(requests.len());
+    for (at, r) in requests {
+        match r.validate() {
+            Ok(v) => cases.push(Case {
+                robot: v
+                    .robot_preset()
+                    .map_or("custom".to_owned(), |p| p.name().to_owned()),
+                soil: v
+                    .soil_preset()
+                    .map_or("custom".to_owned(), |p| p.name().to_owned()),
+                target_depth_m: r.target_depth_m,
+                request: v,
+            }),
+            Err(e) => {
+                for f in e.errors {
+                    // A grid's overrides fail the same way in every case: report them once,
+                    // under the override's own field.
+                    let f = if at.ends_with("/overrides") {
+                        let pointer = f
+                            .pointer
+                            .strip_prefix("/scenario")
+                            .unwrap_or(&f.pointer)
+                            .to_owned();
+                        FieldError {
+                            pointer: format!("{at}{pointer}"),
+                            ..f
+                        }
+                    } else {
+                        f.under(&at)
+                    };
+                    if !errors.contains(&f) {
+                        errors.push(f);
+                    }
                 }
             }
         }
@@ -228,19 +376,12 @@ pub fn expand(study: &StudySpec) -> Result<Vec<Case>, ScenarioError> {
     if errors.is_empty() {
         Ok(cases)
     } else {
-        Err(ScenarioError { errors })
+        Err(ValidationErrors { errors })
     }
 }
 
-/// Progress of a study: cases finished out of all.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct StudyProgress {
-    pub done: usize,
-    pub total: usize,
-}
-
-/// Runs one case: calibrate as asked, then the full run.
-pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError> {
+/// Runs one case, the `index`th of its study: calibrate as asked, then the full run.
+pub fn run_case(index: usize, case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError> {
     let started = std::time::Instant::now();
     let mut observer = |_: Progress| {
         if cancel.load(Ordering::Relaxed) {
@@ -249,75 +390,69 @@ pub fn run_case(case: &Case, cancel: &AtomicBool) -> Result<CaseResult, SimError
             Flow::Continue
         }
     };
-    let depth = case
-        .target_depth_m
-        .map_or(DepthChoice::Set, DepthChoice::Target);
-    let mut scenario = case.scenario.clone();
-    if let GainChoice::Fixed(g) = case.p_gain {
-        scenario.controller.p_gain = g;
-    }
-    let c = calibrate::calibrate(&scenario, depth, case.p_gain, &mut observer)?;
+    let r = request::execute(&case.request, &mut observer)?;
     Ok(CaseResult {
+        case_index: index,
         robot: case.robot.clone(),
         soil: case.soil.clone(),
         target_depth_m: case.target_depth_m,
-        speed_kmh: c.scenario.cycle.speed_kmh,
-        set_depth_m: c.scenario.implement.set_depth_m,
-        calibration: c.effort,
+        target_speed_kmh: case.request.scenario().cycle.speed_kmh,
+        set_depth_m: r.calibration.set_depth_m,
+        depth_calibration: r.calibration.depth,
+        gain_search: r.calibration.gain,
+        effort: r.calibration.effort,
         wall_time_s: started.elapsed().as_secs_f64(),
         outcome: Outcome {
             series: None,
-            ..c.outcome
+            ..r.outcome
         },
     })
 }
 
-/// Runs the cases on a rayon pool of `threads` threads (all cores when `None`), slowest first
-/// for a short tail; results come back in the cases' order. `progress` hears of each finished
-/// case; setting `cancel` stops every running case.
+/// Runs the cases on the current rayon pool (the caller's: run this inside `pool.install` to
+/// choose the threads), slowest first for a short tail. `on_result` hears of each case as it
+/// finishes, with its index in `cases`. Setting `cancel` stops every running case and starts
+/// no new one; the cases finished by then are returned, with `cancelled` set.
 pub fn run(
     cases: &[Case],
-    threads: Option<usize>,
-    progress: &(dyn Fn(StudyProgress) + Sync),
+    on_result: &(dyn Fn(usize, &CaseResult) + Sync),
     cancel: &AtomicBool,
-) -> Result<Vec<CaseResult>, StudyError> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        builder = builder.num_threads(n.max(1));
-    }
-    let pool = builder.build().expect("a thread pool can be built");
+) -> Result<StudyRun, StudyError> {
     // Low target speeds mean long cycles: start those first.
     let mut order: Vec<usize> = (0..cases.len()).collect();
     order.sort_by(|&a, &b| {
         cases[a]
-            .scenario
+            .request
+            .scenario()
             .cycle
             .speed_kmh
-            .total_cmp(&cases[b].scenario.cycle.speed_kmh)
+            .total_cmp(&cases[b].request.scenario().cycle.speed_kmh)
     });
-    let done = AtomicUsize::new(0);
-    let total = cases.len();
-    let results: Vec<(usize, Result<CaseResult, SimError>)> = pool.install(|| {
-        order
-            .par_iter()
-            .map(|&i| {
-                let r = run_case(&cases[i], cancel);
-                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                progress(StudyProgress { done: n, total });
-                (i, r)
-            })
-            .collect()
-    });
-    let mut out: Vec<Option<CaseResult>> = vec![None; total];
-    for (i, r) in results {
-        match r {
-            Ok(r) => out[i] = Some(r),
-            Err(SimError::Cancelled) => return Err(StudyError::Cancelled),
-            Err(SimError::Invalid(e)) => return Err(StudyError::Invalid(e)),
-        }
+    let invalid: Mutex<Option<ValidationErrors>> = Mutex::new(None);
+    let finished: Vec<CaseResult> = order
+        .par_iter()
+        .filter_map(|&i| {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
+            match run_case(i, &cases[i], cancel) {
+                Ok(r) => {
+                    on_result(i, &r);
+                    Some(r)
+                }
+                Err(SimError::Cancelled) => None,
+                Err(SimError::Invalid(e)) => {
+                    invalid.lock().expect("not poisoned").get_or_insert(e);
+                    None
+                }
+            }
+        })
+        .collect();
+    if let Some(e) = invalid.into_inner().expect("not poisoned") {
+        return Err(StudyError::Invalid(e));
     }
-    Ok(out
-        .into_iter()
-        .map(|r| r.expect("every case ran"))
-        .collect())
+    let mut results = finished;
+    results.sort_by_key(|r| r.case_index);
+    let cancelled = results.len() < cases.len();
+    Ok(StudyRun { results, cancelled })
 }

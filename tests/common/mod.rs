@@ -162,10 +162,17 @@ impl TestServer {
 /// A short, fixed-gain, set-depth scenario (a fraction of a second of wall time).
 pub fn short_inputs(speed_kmh: f64, distance_m: f64) -> Value {
     json!({
-        "scenario": {"robot": "AWD", "soil": "sandy-loam", "implement": {"set_depth_m": 0.05},
+        "scenario": {"robot": "awd", "soil": "sandy_loam", "implement": {"set_depth_m": 0.05},
                      "cycle": {"speed_kmh": speed_kmh, "distance_m": distance_m}},
         "p_gain": 10
     })
+}
+
+/// A long run (`distance_m` at 4 km/h: 3 km is about 45 simulated minutes), without a series.
+pub fn long_inputs(distance_m: f64) -> Value {
+    let mut v = short_inputs(4.0, distance_m);
+    v["output"] = json!({"series_interval_s": null});
+    v
 }
 
 /// `tilth` with arguments; stdout as JSON.

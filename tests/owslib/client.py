@@ -26,17 +26,17 @@ assert ids == ["simulate", "study", "wheel-curve"], ids
 described = api.process("simulate")
 assert described["id"] == "simulate"
 assert "sync-execute" in described["jobControlOptions"]
-assert described["inputs"]["scenario"]["schema"]["type"] == "object", described["inputs"]
+assert "$defs" in described["inputs"]["scenario"]["schema"], described["inputs"]["scenario"]
 
 inputs = {
-    "scenario": {"robot": "AWD", "soil": "sandy-loam", "implement": {"set_depth_m": 0.05},
+    "scenario": {"robot": "awd", "soil": "sandy_loam", "implement": {"set_depth_m": 0.05},
                  "cycle": {"speed_kmh": 8, "distance_m": 5}},
     "p_gain": 10,
 }
 
 # Synchronous: the results document.
 results = api.execute("simulate", inputs=inputs, response="document", async_=False)
-assert isinstance(results["outcome"]["success"], bool), results
+assert isinstance(results["result"]["outcome"]["success"], bool), results
 assert api.response_headers["Preference-Applied"] == "respond-sync"
 
 # Asynchronous: a job; follow its Location.
@@ -57,5 +57,6 @@ assert info["status"] == "successful", info
 results_link = [l for l in info["links"] if l["rel"] == "http://www.opengis.net/def/rel/ogc/1.0/results"][0]
 with urllib.request.urlopen(urljoin(server_root, results_link["href"])) as r:
     async_results = json.load(r)
-assert isinstance(async_results["outcome"]["wh_per_km"], float), async_results
+assert async_results["result"]["outcome"]["success"] is True, async_results
+assert async_results["result"]["provenance"]["request_hash"].startswith("sha256:"), async_results
 print("owslib: conformance, processes, describe, execute sync and async: ok")
