@@ -200,37 +200,31 @@ pub async fn conformance() -> Json<Conformance> {
     })
 }
 
-fn summary(
-    p: &dyn crate::jobs::process::Process,
-) -> (ProcessSummary, crate::jobs::process::ProcessDescription) {
-    let d = p.description();
+fn summary(id: &str, d: &crate::jobs::process::ProcessDescription) -> ProcessSummary {
     let mut control = vec!["async-execute".to_owned(), "dismiss".to_owned()];
     if d.sync {
         control.insert(0, "sync-execute".to_owned());
     }
-    (
-        ProcessSummary {
-            id: p.id().to_owned(),
-            title: d.title.to_owned(),
-            description: d.description.to_owned(),
-            version: d.version.clone(),
-            job_control_options: control,
-            output_transmission: vec!["value".into()],
-            links: vec![
-                link(
-                    format!("{API_ROOT}/processes/{}", p.id()),
-                    "self",
-                    "process description",
-                ),
-                link(
-                    format!("{API_ROOT}/processes/{}/execution", p.id()),
-                    "http://www.opengis.net/def/rel/ogc/1.0/execute",
-                    "execute",
-                ),
-            ],
-        },
-        d,
-    )
+    ProcessSummary {
+        id: id.to_owned(),
+        title: d.title.to_owned(),
+        description: d.description.to_owned(),
+        version: d.version.clone(),
+        job_control_options: control,
+        output_transmission: vec!["value".into()],
+        links: vec![
+            link(
+                format!("{API_ROOT}/processes/{id}"),
+                "self",
+                "process description",
+            ),
+            link(
+                format!("{API_ROOT}/processes/{id}/execution"),
+                "http://www.opengis.net/def/rel/ogc/1.0/execute",
+                "execute",
+            ),
+        ],
+    }
 }
 
 /// The processes.
@@ -242,7 +236,10 @@ pub async fn processes(State(state): State<AppState>) -> Json<ProcessList> {
             .service
             .processes()
             .iter()
-            .map(|p| summary(p.as_ref()).0)
+            .filter_map(|p| {
+                let d = state.service.description(p.id())?;
+                Some(summary(p.id(), d))
+            })
             .collect(),
         links: vec![link(
             format!("{API_ROOT}/processes"),
@@ -262,15 +259,14 @@ pub async fn process(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Json<ProcessDoc>, ApiError> {
-    let p = state
+    let d = state
         .service
-        .process(&id)
+        .description(&id)
         .ok_or_else(|| ApiError::no_such_process(&id))?;
-    let (summary, d) = summary(p.as_ref());
     Ok(Json(ProcessDoc {
-        summary,
-        inputs: d.inputs,
-        outputs: d.outputs,
+        summary: summary(&id, d),
+        inputs: d.inputs.clone(),
+        outputs: d.outputs.clone(),
     }))
 }
 
@@ -337,7 +333,7 @@ pub async fn execute(
         .service
         .process(&id)
         .ok_or_else(|| ApiError::no_such_process(&id))?;
-    let sync_allowed = p.description().sync;
+    let sync_allowed = state.service.description(p.id()).is_some_and(|d| d.sync);
     let preference = prefer(&headers);
     // An async-only process answers every request asynchronously (a preference is no mandate).
     let run_async = preference == Prefer::Async || !sync_allowed;

@@ -25,7 +25,7 @@ use serde_json::{Value, json};
 use tokio::sync::{Notify, Semaphore, broadcast, oneshot, watch};
 
 use self::metrics::Metrics;
-use self::process::{JobContext, JobFailure, Process};
+use self::process::{JobContext, JobFailure, Process, ProcessDescription};
 use self::status::{now_ms, status_info};
 use crate::sim::validate::{Code, FieldError};
 use crate::store::{
@@ -190,6 +190,9 @@ type LeafResult = Result<(Value, Option<SeriesBlob>, f64), JobFailure>;
 pub struct Service {
     store: Arc<dyn Store>,
     processes: Vec<Arc<dyn Process>>,
+    /// Each process's description, built once: the JSON Schemas in it take milliseconds to
+    /// generate, and every execute request asks whether its process runs synchronously.
+    descriptions: Vec<ProcessDescription>,
     config: Config,
     pool: rayon::ThreadPool,
     worker_id: String,
@@ -244,6 +247,7 @@ impl Service {
         let (ends, _) = broadcast::channel(1024);
         let service = Arc::new(Service {
             store,
+            descriptions: processes.iter().map(|p| p.description()).collect(),
             processes,
             leaf_slots: Arc::new(Semaphore::new(config.workers.max(1))),
             composite_slots: Arc::new(Semaphore::new(config.coordinators.max(1))),
@@ -286,6 +290,14 @@ impl Service {
 
     pub fn process(&self, id: &str) -> Option<&Arc<dyn Process>> {
         self.processes.iter().find(|p| p.id() == id)
+    }
+
+    /// A process's description (built at start).
+    pub fn description(&self, id: &str) -> Option<&ProcessDescription> {
+        self.processes
+            .iter()
+            .position(|p| p.id() == id)
+            .map(|i| &self.descriptions[i])
     }
 
     pub fn running_count(&self) -> usize {
