@@ -16,6 +16,14 @@ struct Proc {
     log: mpsc::Receiver<String>,
 }
 
+/// A failing test must not leave its server running.
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
 /// Starts `tilth serve` on an ephemeral port; the address comes from its log line.
 fn serve(db: &Path) -> Proc {
     let mut child = Command::new(env!("CARGO_BIN_EXE_tilth"))
@@ -183,9 +191,7 @@ async fn killed_mid_run_and_restarted_every_job_finishes_once() {
     let (status, r) = get(&http, &format!("{}/jobs/{study}/results", p.base)).await;
     assert_eq!(status, 200, "{r}");
     assert_eq!(r["report"]["cases"], 4);
-    let _ = p.child.kill();
-    let _ = p.child.wait();
-    drop(p.log);
+    drop(p);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -243,7 +249,5 @@ async fn sigterm_hands_running_jobs_back_and_exits_within_5_s() {
         .await
         .unwrap();
     assert_eq!(r.status().as_u16(), 200);
-    let mut c = p2.child;
-    let _ = c.kill();
-    let _ = c.wait();
+    drop(p2);
 }
