@@ -748,3 +748,43 @@ async fn a_default_series_is_stored_in_under_300_kb() {
     assert!(bytes < 300_000, "{bytes} bytes");
     s.stop().await;
 }
+
+/// The paper's whole study through the service equals `tilth study --paper --json`: every
+/// case (but its wall time) and the report. About two minutes on two cores: ignored by
+/// `cargo test`, run by `.ci/run`.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[ignore]
+async fn the_papers_study_through_the_service_equals_tilth_study() {
+    let s = start().await;
+    let (status, _, info) = s
+        .execute(
+            "study",
+            &json!({"inputs": {"paper": {}}}),
+            Some("respond-async"),
+        )
+        .await;
+    assert_eq!(status, 201, "{info}");
+    let id = info["jobID"].as_str().unwrap().to_owned();
+    let info = s.wait(&id, Duration::from_secs(900)).await;
+    assert_eq!(info["status"], "successful", "{info}");
+    let (_, service) = s.get(&format!("/jobs/{id}/results")).await;
+    let cli = tilth_json(&["study", "--paper", "--json"]);
+    assert_eq!(service["report"], cli["report"]);
+    let strip = |c: &Value| {
+        let mut c = c.clone();
+        let m = c.as_object_mut().unwrap();
+        m.remove("wall_time_s");
+        m.remove("job");
+        c
+    };
+    let cases = |v: &Value| {
+        v["cases"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(strip)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(cases(&service), cases(&cli));
+    s.stop().await;
+}
