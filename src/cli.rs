@@ -48,6 +48,10 @@ enum Command {
     Study(StudyArgs),
     /// Plan a whole field: energy, charges, hours and robots, and where each robot charges.
     Field(Box<FieldArgs>),
+    /// Run the job service (OGC API – Processes) on a SQLite database.
+    Serve(ServeArgs),
+    /// Print the job service's OpenAPI document (as committed in openapi/openapi.json).
+    Openapi,
 }
 
 #[derive(Args)]
@@ -187,6 +191,11 @@ pub fn main() -> ExitCode {
         Command::Presets(a) => list_presets(a),
         Command::Study(a) => study(a),
         Command::Field(a) => field(*a),
+        Command::Serve(a) => serve(a),
+        Command::Openapi => {
+            print!("{}", crate::api::openapi_json());
+            Ok(ExitCode::SUCCESS)
+        }
     };
     match result {
         Ok(code) => code,
@@ -821,5 +830,46 @@ fn field(a: FieldArgs) -> Result<ExitCode, Failure> {
             println!("approximation: {line}");
         }
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+#[derive(Args)]
+struct ServeArgs {
+    /// Address to listen on.
+    #[arg(long, env = "TILTH_ADDR", default_value = "127.0.0.1:8080")]
+    addr: String,
+    /// SQLite database file (created if missing).
+    #[arg(long, env = "TILTH_DB", default_value = "tilth.db")]
+    db: PathBuf,
+    /// Simulations running at once (default: the cores).
+    #[arg(long, env = "TILTH_WORKERS")]
+    workers: Option<usize>,
+    /// Queued jobs beyond which submissions get 503 with Retry-After.
+    #[arg(long, env = "TILTH_QUEUE_CAPACITY", default_value_t = 10_000)]
+    queue_capacity: i64,
+    /// Seconds a claimed job is held without a heartbeat before it returns to the queue.
+    #[arg(long, env = "TILTH_LEASE_S", default_value_t = 5.0)]
+    lease_s: f64,
+}
+
+fn serve(a: ServeArgs) -> Result<ExitCode, Failure> {
+    if a.workers == Some(0) || a.queue_capacity < 1 || !(a.lease_s >= 1.0) {
+        return Err(Failure(
+            "--workers and --queue-capacity must be at least 1, --lease-s at least 1 s".into(),
+            2,
+        ));
+    }
+    let jobs = crate::jobs::Config {
+        workers: a.workers.unwrap_or_else(crate::jobs::default_workers),
+        queue_capacity: a.queue_capacity,
+        lease: std::time::Duration::from_secs_f64(a.lease_s),
+        ..Default::default()
+    };
+    crate::api::serve(crate::api::ServeOptions {
+        addr: a.addr,
+        db: a.db,
+        jobs,
+    })
+    .map_err(|e| Failure(e, 1))?;
     Ok(ExitCode::SUCCESS)
 }
