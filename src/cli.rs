@@ -707,6 +707,32 @@ struct ServeArgs {
     /// Seconds a claimed job is held without a heartbeat before it returns to the queue.
     #[arg(long, env = "TILTH_LEASE_S", default_value_t = 5.0)]
     lease_s: f64,
+    /// Queued jobs one client (API key, or IP address without keys) may have; more get 429.
+    #[arg(long, env = "TILTH_QUEUE_PER_CLIENT", default_value_t = 1_000)]
+    queue_per_client: i64,
+    /// API keys, comma-separated (prefer the file: a command line is visible to others).
+    /// With keys, POST and DELETE need `Authorization: Bearer <key>`.
+    #[arg(long, env = "TILTH_API_KEYS", hide_env_values = true)]
+    api_keys: Option<String>,
+    /// A file of API keys, one per line (`#` starts a comment line).
+    #[arg(long, env = "TILTH_API_KEYS_FILE")]
+    api_keys_file: Option<PathBuf>,
+    /// With API keys: reads (GET) need a key too. /healthz and /readyz never do.
+    #[arg(long, env = "TILTH_AUTH_READS", value_parser = clap::builder::BoolishValueParser::new(), default_value = "false")]
+    auth_reads: bool,
+    /// Requests per second one client may make on average (0: no limit); more get 429.
+    #[arg(long, env = "TILTH_RATE_LIMIT_PER_S", default_value_t = 100.0)]
+    rate_limit_per_s: f64,
+    /// Requests one client may make at once after a quiet spell.
+    #[arg(long, env = "TILTH_RATE_BURST", default_value_t = 200)]
+    rate_burst: u32,
+    /// Seconds a request may take before it is answered 503 (a synchronous execution included).
+    #[arg(long, env = "TILTH_REQUEST_TIMEOUT_S", default_value_t = 120.0)]
+    request_timeout_s: f64,
+    /// Origins browsers may call the API from, comma-separated (`https://app.example.org`);
+    /// none by default.
+    #[arg(long, env = "TILTH_CORS_ORIGINS", value_delimiter = ',')]
+    cors_origins: Vec<String>,
 }
 
 fn serve(a: ServeArgs) -> Result<ExitCode, Failure> {
@@ -716,16 +742,49 @@ fn serve(a: ServeArgs) -> Result<ExitCode, Failure> {
             2,
         ));
     }
+    if a.queue_per_client < 1
+        || !(a.rate_limit_per_s >= 0.0 && a.rate_limit_per_s.is_finite())
+        || a.rate_burst < 1
+        || !(a.request_timeout_s >= 1.0 && a.request_timeout_s <= 86_400.0)
+    {
+        return Err(Failure(
+            "--queue-per-client and --rate-burst must be at least 1, --rate-limit-per-s at least 0, --request-timeout-s from 1 to 86400".into(),
+            2,
+        ));
+    }
+    let api_keys =
+        crate::api::security::load_keys(a.api_keys.as_deref(), a.api_keys_file.as_deref())
+            .map_err(|e| Failure(e, 2))?;
+    if a.auth_reads && api_keys.is_empty() {
+        return Err(Failure(
+            "--auth-reads (TILTH_AUTH_READS) needs API keys (TILTH_API_KEYS or TILTH_API_KEYS_FILE)".into(),
+            2,
+        ));
+    }
     let jobs = crate::jobs::Config {
         workers: a.workers.unwrap_or_else(crate::jobs::default_workers),
         queue_capacity: a.queue_capacity,
+        queue_per_client: a.queue_per_client,
         lease: std::time::Duration::from_secs_f64(a.lease_s),
         ..Default::default()
+    };
+    let security = crate::api::security::SecurityConfig {
+        api_keys,
+        auth_reads: a.auth_reads,
+        rate_per_s: a.rate_limit_per_s,
+        rate_burst: a.rate_burst,
+        request_timeout: std::time::Duration::from_secs_f64(a.request_timeout_s),
+        cors_origins: a
+            .cors_origins
+            .into_iter()
+            .filter(|o| !o.is_empty())
+            .collect(),
     };
     crate::api::serve(crate::api::ServeOptions {
         addr: a.addr,
         db: a.db,
         jobs,
+        security,
     })
     .map_err(|e| Failure(e, 1))?;
     Ok(ExitCode::SUCCESS)

@@ -27,6 +27,7 @@ fn committed_openapi_document_matches_the_code() {
         "/api/v1/jobs/{id}/results",
         "/api/v1/jobs/{id}/series",
         "/api/v1/presets",
+        "/api/v1/limits",
         "/healthz",
         "/readyz",
         "/metrics",

@@ -60,18 +60,30 @@ impl ApiError {
         self
     }
 
+    /// `400`, or `422` when every error is a cap the request exceeds (`too_large`: well-formed
+    /// and meaningful, but more than this server computes; `GET /api/v1/limits` lists the caps).
     pub fn invalid(errors: Vec<FieldError>) -> ApiError {
         let detail = errors
             .iter()
             .map(|e| format!("{}: {}", e.pointer, e.reason))
             .collect::<Vec<_>>()
             .join("; ");
-        let mut e = ApiError::new(
-            StatusCode::BAD_REQUEST,
-            &format!("{TILTH}invalid-input"),
-            "The request is invalid",
-            detail,
-        );
+        let too_large = !errors.is_empty() && errors.iter().all(|e| e.code == Code::TooLarge);
+        let mut e = if too_large {
+            ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                &format!("{TILTH}limit-exceeded"),
+                "The request exceeds a limit",
+                detail,
+            )
+        } else {
+            ApiError::new(
+                StatusCode::BAD_REQUEST,
+                &format!("{TILTH}invalid-input"),
+                "The request is invalid",
+                detail,
+            )
+        };
         e.problem.errors = errors;
         e
     }
@@ -127,6 +139,39 @@ impl ApiError {
         e
     }
 
+    /// `413`: the body is larger than [`super::BODY_LIMIT`].
+    pub fn body_too_large() -> ApiError {
+        let limit = super::BODY_LIMIT;
+        let mut e = ApiError::new(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            &format!("{TILTH}body-too-large"),
+            "The request body is too large",
+            format!("the body exceeds the limit of {limit} bytes (body_limit_bytes)"),
+        );
+        let mut f = FieldError::new(
+            "",
+            Code::TooLarge,
+            format!("is larger than {limit} bytes (body_limit_bytes)"),
+        );
+        f.limit = Some(validate::Bound::closed(0.0, limit as f64));
+        e.problem.errors = vec![f];
+        e
+    }
+
+    /// `429`: the client already has `limit` jobs waiting.
+    pub fn client_queue_full(limit: i64, retry_after_s: u64) -> ApiError {
+        let mut e = ApiError::new(
+            StatusCode::TOO_MANY_REQUESTS,
+            &format!("{TILTH}client-queue-full"),
+            "Too many queued jobs",
+            format!(
+                "this client already has {limit} jobs waiting (queue_per_client); retry when some have started"
+            ),
+        );
+        e.retry_after_s = Some(retry_after_s);
+        e
+    }
+
     pub fn internal(detail: impl std::fmt::Display) -> ApiError {
         tracing::error!("internal error: {detail}");
         ApiError::new(
@@ -150,7 +195,20 @@ impl ApiError {
 }
 
 impl From<crate::store::StoreError> for ApiError {
+    /// A store that cannot be written (a read-only file or directory, a full disk) is the
+    /// operator's to fix, not a bug: `503` and a log line that says what to fix. SQLite refuses
+    /// the write whole, so nothing is half written and no accepted job is lost.
     fn from(e: crate::store::StoreError) -> Self {
+        let m = e.0.to_ascii_lowercase();
+        if m.contains("readonly") || m.contains("read-only") || m.contains("disk is full") {
+            tracing::error!(
+                "the database cannot be written ({e}): check the permissions of the database file and its directory, and the free space"
+            );
+            return ApiError::unavailable(
+                "the server cannot write its database; the operator has been told",
+                30,
+            );
+        }
         ApiError::internal(e)
     }
 }
@@ -207,6 +265,9 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for AppJson<T> {
         let bytes = axum::body::Bytes::from_request(req, state)
             .await
             .map_err(|e| {
+                if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
+                    return ApiError::body_too_large();
+                }
                 ApiError::new(
                     e.status(),
                     &format!("{TILTH}unreadable-body"),

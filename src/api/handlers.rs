@@ -29,7 +29,8 @@ pub const CONFORMANCE: [&str; 7] = [
     "dismiss",
     "callback",
 ];
-const MAX_LIMIT: i64 = 1000;
+/// Largest page of `GET /jobs`.
+pub const MAX_LIMIT: i64 = 1000;
 const DEFAULT_LIMIT: i64 = 50;
 
 /// The landing page.
@@ -317,7 +318,14 @@ fn with_headers(mut r: Response, location: &str, applied: Option<&'static str>) 
         (status = 201, description = "Job created (asynchronous)", body = StatusInfo,
             headers(("Location" = String, description = "the job"), ("Preference-Applied" = String))),
         (status = 400, description = "Invalid request", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No API key, or a wrong one (when keys are configured)", body = Problem, content_type = "application/problem+json",
+            headers(("WWW-Authenticate" = String))),
         (status = 404, description = "No such process", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "The body exceeds body_limit_bytes", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "The body is not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The request exceeds a cap (GET /api/v1/limits)", body = Problem, content_type = "application/problem+json"),
+        (status = 429, description = "This client has too many queued jobs, or too many requests", body = Problem, content_type = "application/problem+json",
+            headers(("Retry-After" = u64))),
         (status = 503, description = "Queue full or shutting down", body = Problem, content_type = "application/problem+json",
             headers(("Retry-After" = u64)))))]
 pub async fn execute(
@@ -325,6 +333,7 @@ pub async fn execute(
     Path(id): Path<String>,
     RawQuery(raw): RawQuery,
     headers: HeaderMap,
+    client: Option<axum::Extension<super::security::Client>>,
     AppJson(body): AppJson<Execute>,
 ) -> Result<Response, ApiError> {
     let q = query(&raw);
@@ -340,16 +349,26 @@ pub async fn execute(
     let inputs = Value::Object(body.inputs);
     let submission = state
         .service
-        .submit(&id, &inputs, body.subscriber, force)
+        .submit_as(
+            client.as_ref().map(|c| c.0.0.as_str()),
+            &id,
+            &inputs,
+            body.subscriber,
+            force,
+        )
         .await
         .map_err(|e| match e {
             SubmitError::NoSuchProcess(p) => ApiError::no_such_process(&p),
+            SubmitError::ClientQueueFull {
+                limit,
+                retry_after_s,
+            } => ApiError::client_queue_full(limit, retry_after_s),
             SubmitError::Invalid(errors) => ApiError::invalid(errors),
             SubmitError::QueueFull { retry_after_s } => {
                 ApiError::unavailable("the job queue is full; retry later", retry_after_s)
             }
             SubmitError::ShuttingDown => ApiError::unavailable("the server is shutting down", 5),
-            SubmitError::Store(e) => ApiError::internal(e),
+            SubmitError::Store(e) => ApiError::from(e),
         })?;
     let location = job_href(&submission.job.id);
     if run_async {
@@ -377,7 +396,7 @@ pub async fn execute(
             )
             .at(location.clone()),
             WaitError::Gone => ApiError::no_such_job(&submission.job.id),
-            WaitError::Store(e) => ApiError::internal(e),
+            WaitError::Store(e) => ApiError::from(e),
         })?;
     let applied = (preference == Prefer::Sync).then_some("respond-sync");
     // A failed job answers with its failure; the job's Location comes along either way.
@@ -432,9 +451,9 @@ async fn results_of(state: &AppState, row: &JobRow) -> Result<Value, ApiError> {
 #[utoipa::path(get, path = "/api/v1/jobs", tag = "OGC API – Processes",
     params(
         ("process" = Option<String>, Query, description = "only jobs of this process"),
-        ("status" = Option<String>, Query, description = "only jobs in these states (comma-separated)"),
-        ("limit" = Option<i64>, Query, description = "page size, 1–1000 (default 50)"),
-        ("before" = Option<i64>, Query, description = "cursor: the `next` link carries it")),
+        ("status" = Option<String>, Query, pattern = r"^(,*(accepted|running|successful|failed|dismissed)(,+(accepted|running|successful|failed|dismissed))*)?,*$", description = "only jobs in these states (comma-separated)"),
+        ("limit" = Option<i64>, Query, minimum = 1, maximum = 1000, description = "page size, 1–1000 (default 50)"),
+        ("before" = Option<i64>, Query, minimum = 0, description = "cursor: the `next` link carries it")),
     responses(
         (status = 200, description = "Job list", body = JobList),
         (status = 400, description = "Invalid parameter", body = Problem, content_type = "application/problem+json")))]
@@ -557,8 +576,8 @@ pub async fn dismiss(
     params(
         ("id" = String, Path, description = "job id"),
         ("channels" = Option<String>, Query, description = "comma-separated column names (default: all stored); time_s always comes"),
-        ("every" = Option<i64>, Query, description = "every N-th sample (default 1)"),
-        ("format" = Option<String>, Query, description = "json (default) or csv")),
+        ("every" = Option<i64>, Query, minimum = 1, maximum = 1000000, description = "every N-th sample (default 1)"),
+        ("format" = Option<String>, Query, pattern = "^(json|csv)$", description = "json (default) or csv")),
     responses(
         (status = 200, description = "The series", content((Object = "application/json"), (String = "text/csv"))),
         (status = 400, description = "Invalid parameter", body = Problem, content_type = "application/problem+json"),

@@ -4,6 +4,7 @@
 
 pub mod error;
 pub mod handlers;
+pub mod security;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -21,12 +22,14 @@ use utoipa_swagger_ui::SwaggerUi;
 use crate::jobs::{self, Service};
 use crate::store::sqlite::SqliteStore;
 
-/// Largest request body accepted (a scenario with measured maps fits many times).
-const BODY_LIMIT: usize = 8 << 20;
+/// Largest request body accepted (a scenario with measured maps fits many times); a larger
+/// one is answered `413` naming this limit (`GET /api/v1/limits` lists it).
+pub const BODY_LIMIT: usize = 8 << 20;
 
 #[derive(Clone)]
 pub struct AppState {
     pub service: Arc<Service>,
+    pub security: Arc<security::SecurityConfig>,
 }
 
 #[derive(OpenApi)]
@@ -48,6 +51,7 @@ pub struct AppState {
         handlers::dismiss,
         handlers::series,
         handlers::presets,
+        security::limits_handler,
         handlers::healthz,
         handlers::readyz,
         handlers::metrics,
@@ -61,6 +65,7 @@ pub struct AppState {
         crate::study::CaseResult,
         crate::study::report::StudyReport,
         crate::sim::validate::ValidationErrors,
+        security::Limits,
     )),
     tags(
         (name = "OGC API – Processes", description = "OGC API – Processes – Part 1: Core"),
@@ -125,9 +130,15 @@ fn openapi_30(mut doc: serde_json::Value) -> serde_json::Value {
     doc
 }
 
-/// The application: routes, their error fallbacks and the documentation.
+/// The application: routes, their error fallbacks and the documentation, with the default
+/// [`security::SecurityConfig`] but unguarded (see [`security::protect`]).
 pub fn router(service: Arc<Service>) -> Router {
-    let state = AppState { service };
+    router_with(service, Arc::new(security::SecurityConfig::default()))
+}
+
+/// [`router`] with the security configuration that `GET /limits` reports.
+pub fn router_with(service: Arc<Service>, security: Arc<security::SecurityConfig>) -> Router {
+    let state = AppState { service, security };
     let doc: serde_json::Value =
         serde_json::from_str(&openapi_json()).expect("the OpenAPI document is JSON");
     let api = Router::new()
@@ -144,6 +155,7 @@ pub fn router(service: Arc<Service>) -> Router {
         .route("/jobs/{id}/results", get(handlers::results))
         .route("/jobs/{id}/series", get(handlers::series))
         .route("/presets", get(handlers::presets))
+        .route("/limits", get(security::limits_handler))
         .route(
             "/openapi.json",
             get(move || {
@@ -207,6 +219,7 @@ pub struct ServeOptions {
     pub addr: String,
     pub db: PathBuf,
     pub jobs: jobs::Config,
+    pub security: security::SecurityConfig,
 }
 
 /// A running server.
@@ -231,7 +244,14 @@ impl Server {
             .map_err(|e| format!("{}: {e}", opts.addr))?;
         let addr = listener.local_addr().map_err(|e| e.to_string())?;
         let (stop, stopped) = oneshot::channel::<()>();
-        let app = router(service.clone());
+        let guard = Arc::new(security::Guard::new(opts.security.clone()));
+        let app = security::protect(
+            router_with(service.clone(), Arc::new(opts.security.clone())),
+            guard,
+        )?;
+        // The client's address identifies it to the rate limit and the per-client queue when
+        // no API key does.
+        let app = app.into_make_service_with_connect_info::<SocketAddr>();
         let task = tokio::spawn(async move {
             axum::serve(listener, app)
                 .with_graceful_shutdown(async move {

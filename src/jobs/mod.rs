@@ -43,6 +43,8 @@ pub struct Config {
     pub workers: usize,
     /// Accepted jobs (submitted through the API) beyond which a submission is refused.
     pub queue_capacity: i64,
+    /// Accepted jobs one client (API key or IP address) may have queued at once.
+    pub queue_per_client: i64,
     /// How long a claim holds a job without a heartbeat.
     pub lease: Duration,
     /// Progress reaches the store, and the lease is renewed, this often per job.
@@ -58,6 +60,7 @@ impl Default for Config {
         Config {
             workers: default_workers(),
             queue_capacity: 10_000,
+            queue_per_client: 1_000,
             lease: Duration::from_secs(5),
             heartbeat: Duration::from_millis(500),
             reap_every: Duration::from_secs(1),
@@ -75,7 +78,14 @@ pub fn default_workers() -> usize {
 pub enum SubmitError {
     NoSuchProcess(String),
     Invalid(Vec<FieldError>),
-    QueueFull { retry_after_s: u64 },
+    QueueFull {
+        retry_after_s: u64,
+    },
+    /// This client already has `limit` jobs waiting in the queue.
+    ClientQueueFull {
+        limit: i64,
+        retry_after_s: u64,
+    },
     ShuttingDown,
     Store(StoreError),
 }
@@ -321,6 +331,20 @@ impl Service {
         subscriber: Option<Subscriber>,
         force: bool,
     ) -> Result<Submission, SubmitError> {
+        self.submit_as(None, process_id, inputs, subscriber, force)
+            .await
+    }
+
+    /// [`Service::submit`] on behalf of a client (an API key's fingerprint or an IP address),
+    /// who may have at most [`Config::queue_per_client`] jobs waiting.
+    pub async fn submit_as(
+        &self,
+        client: Option<&str>,
+        process_id: &str,
+        inputs: &Value,
+        subscriber: Option<Subscriber>,
+        force: bool,
+    ) -> Result<Submission, SubmitError> {
         if self.shutting_down() {
             return Err(SubmitError::ShuttingDown);
         }
@@ -346,6 +370,18 @@ impl Service {
             // A queue this full drains by a few jobs per second at best.
             return Err(SubmitError::QueueFull { retry_after_s: 5 });
         }
+        // Counted before the insert, not in the same transaction: a client's concurrent
+        // submissions can overshoot the limit by how many are in flight at once, never more
+        // (each one counted what the others had committed). A bound on abuse, not an invariant.
+        if let Some(c) = client
+            && self.store.queued_by(c).await? >= self.config.queue_per_client
+        {
+            self.metrics.rejected_full.fetch_add(1, Ordering::Relaxed);
+            return Err(SubmitError::ClientQueueFull {
+                limit: self.config.queue_per_client,
+                retry_after_s: 5,
+            });
+        }
         let kind = if process.fan_out(&prepared.normalized).is_some() {
             Kind::Composite
         } else {
@@ -362,6 +398,7 @@ impl Service {
                     inputs: prepared.normalized,
                     subscriber: subscriber.map(|s| json!(s)),
                     parent_id: None,
+                    client: client.map(str::to_owned),
                     now_ms: now_ms(),
                 },
                 !force,
@@ -802,6 +839,7 @@ impl Service {
                         inputs: prepared.normalized,
                         subscriber: None,
                         parent_id: Some(row.id.clone()),
+                        client: None,
                         now_ms: now_ms(),
                     },
                     true,

@@ -108,6 +108,8 @@ pub struct NewJob {
     pub inputs: Value,
     pub subscriber: Option<Value>,
     pub parent_id: Option<String>,
+    /// Who submitted it through the API (see `api::security`); `None` for a study's cases.
+    pub client: Option<String>,
     pub now_ms: i64,
 }
 
@@ -207,6 +209,8 @@ pub trait Store: Send + Sync + 'static {
     async fn counts(&self) -> StoreResult<Vec<(String, Status, i64)>>;
     /// Accepted jobs submitted through the API (not a study's cases).
     async fn queue_depth(&self) -> StoreResult<i64>;
+    /// Accepted jobs submitted by this client.
+    async fn queued_by(&self, client: &str) -> StoreResult<i64>;
     /// Claims the oldest accepted job of this kind: `running`, a lease until `lease_until_ms`,
     /// attempt + 1.
     async fn claim(

@@ -125,8 +125,8 @@ impl Store for SqliteStore {
         for _ in 0..3 {
             let inserted = sqlx::query(AssertSqlSafe(format!(
                 "INSERT INTO jobs (id, process_id, kind, status, request_key, inputs, subscriber, \
-                 parent_id, created, updated) \
-                 SELECT ?, ?, ?, 'accepted', ?, ?, ?, ?, ?, ? \
+                 parent_id, client, created, updated) \
+                 SELECT ?, ?, ?, 'accepted', ?, ?, ?, ?, ?, ?, ? \
                  WHERE ? = 0 OR NOT EXISTS \
                  (SELECT 1 FROM jobs WHERE request_key = ? AND status IN {REUSABLE})"
             )))
@@ -137,6 +137,7 @@ impl Store for SqliteStore {
             .bind(json_text(&job.inputs))
             .bind(job.subscriber.as_ref().map(json_text))
             .bind(&job.parent_id)
+            .bind(&job.client)
             .bind(job.now_ms)
             .bind(job.now_ms)
             .bind(dedup as i64)
@@ -216,6 +217,16 @@ impl Store for SqliteStore {
         let n: i64 = sqlx::query_scalar(
             "SELECT COUNT(*) FROM jobs WHERE status = 'accepted' AND parent_id IS NULL",
         )
+        .fetch_one(&self.pool)
+        .await?;
+        Ok(n)
+    }
+
+    async fn queued_by(&self, client: &str) -> StoreResult<i64> {
+        let n: i64 = sqlx::query_scalar(
+            "SELECT COUNT(*) FROM jobs WHERE client = ? AND status = 'accepted'",
+        )
+        .bind(client)
         .fetch_one(&self.pool)
         .await?;
         Ok(n)

@@ -20,11 +20,19 @@ pub async fn start() -> TestServer {
 }
 
 pub async fn start_with(jobs: tilth::jobs::Config) -> TestServer {
+    start_secured(jobs, tilth::api::security::SecurityConfig::default()).await
+}
+
+pub async fn start_secured(
+    jobs: tilth::jobs::Config,
+    security: tilth::api::security::SecurityConfig,
+) -> TestServer {
     let dir = tempfile::tempdir().unwrap();
     let server = Server::start(ServeOptions {
         addr: "127.0.0.1:0".into(),
         db: dir.path().join("tilth.db"),
         jobs,
+        security,
     })
     .await
     .unwrap();
