@@ -105,6 +105,20 @@ fn inputs(speed: f64, distance: f64) -> Value {
     })
 }
 
+/// `PRAGMA integrity_check` of the database file, opened beside (or after) the server.
+async fn integrity(db: &Path) -> String {
+    use sqlx::ConnectOptions;
+    let mut c = sqlx::sqlite::SqliteConnectOptions::new()
+        .filename(db)
+        .connect()
+        .await
+        .unwrap();
+    sqlx::query_scalar::<_, String>("PRAGMA integrity_check")
+        .fetch_one(&mut c)
+        .await
+        .unwrap()
+}
+
 async fn all_jobs(http: &reqwest::Client, base: &str) -> Vec<Value> {
     let (_, list) = get(http, &format!("{base}/jobs?limit=1000")).await;
     list["jobs"].as_array().unwrap().clone()
@@ -145,6 +159,8 @@ async fn killed_mid_run_and_restarted_every_job_finishes_once() {
     }
     p.child.kill().unwrap();
     p.child.wait().unwrap();
+    // Killed with results being written (jobs were finishing): the file is whole.
+    assert_eq!(integrity(&db).await, "ok");
     let before: Vec<Value> = {
         let p2 = serve(&db);
         let jobs = all_jobs(&http, &p2.base).await;
@@ -185,6 +201,7 @@ async fn killed_mid_run_and_restarted_every_job_finishes_once() {
     assert_eq!(r["report"]["cases"], 4);
     let _ = p.child.kill();
     let _ = p.child.wait();
+    assert_eq!(integrity(&db).await, "ok");
     drop(p.log);
 }
 

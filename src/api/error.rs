@@ -282,3 +282,23 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for AppJson<T> {
         Ok(AppJson(value))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::StoreError;
+
+    #[test]
+    fn a_store_that_cannot_be_written_is_503_not_500() {
+        for m in [
+            "error returned from database: (code: 8) attempt to write a readonly database",
+            "error returned from database: (code: 13) database or disk is full",
+        ] {
+            let e = ApiError::from(StoreError(m.into()));
+            assert_eq!(e.problem.status, 503, "{m}");
+            assert!(e.retry_after_s.is_some());
+        }
+        let e = ApiError::from(StoreError("no such table: jobs".into()));
+        assert_eq!(e.problem.status, 500);
+    }
+}
