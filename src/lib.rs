@@ -2,5 +2,6 @@
 //! deformable soil. `sim` is the pure simulation core.
 
 pub mod cli;
+pub mod plots;
 pub mod sim;
 pub mod study;

@@ -360,7 +360,8 @@ pub fn ranges(results: &[CaseResult]) -> Vec<Range> {
     out
 }
 
-fn reason_word(r: Option<FailureReason>) -> &'static str {
+/// A failure reason as one or two words, for a matrix cell (`None`: an unnamed failure).
+pub fn reason_word(r: Option<FailureReason>) -> &'static str {
     match r {
         Some(FailureReason::DidNotMove) => "no move",
         Some(FailureReason::TractionLimited) => "traction",
