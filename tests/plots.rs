@@ -286,7 +286,7 @@ fn the_loss_chart_has_a_bar_per_loss_with_its_value() {
     ]);
     // Total 510.55 of 600 Wh/km.
     s.assert_texts(&["Energy losses per km: 510.6 of 600.0 Wh/km drawn from the battery"]);
-    for i in 0..7 {
+    for i in 0..8 {
         assert!(
             s.rect_fills.contains(&hex(i)),
             "bar {i} in palette colour {}",

@@ -11,7 +11,7 @@ use super::PlotError;
 
 /// The colours of every plot, in the order series take them (Okabe–Ito, readable with the
 /// common colour-vision deficiencies).
-pub const PALETTE: [RGBColor; 7] = [
+pub const PALETTE: [RGBColor; 8] = [
     RGBColor(0, 114, 178),   // blue
     RGBColor(213, 94, 0),    // vermillion
     RGBColor(0, 158, 115),   // bluish green
@@ -19,7 +19,11 @@ pub const PALETTE: [RGBColor; 7] = [
     RGBColor(230, 159, 0),   // orange
     RGBColor(86, 180, 233),  // sky blue
     RGBColor(120, 94, 40),   // brown
+    RGBColor(190, 170, 0),   // dark yellow
 ];
+/// The grid: lines at the labelled values, and the lighter lines between them.
+pub const GRID: RGBColor = RGBColor(220, 220, 220);
+pub const LIGHT_GRID: RGBColor = RGBColor(246, 246, 246);
 /// The colour of a reference line (the cycle's speed reference).
 pub const REFERENCE: RGBColor = RGBColor(110, 110, 110);
 /// Text and axes.
@@ -183,8 +187,8 @@ fn draw_panel(
         .y_desc(&panel.y_label)
         .axis_desc_style((FONT, 15).into_font().color(&INK))
         .label_style((FONT, 13).into_font().color(&INK))
-        .light_line_style(RGBColor(235, 235, 235))
-        .bold_line_style(RGBColor(215, 215, 215))
+        .light_line_style(LIGHT_GRID)
+        .bold_line_style(GRID)
         .draw()
         .map_err(draw_error)?;
     let mut data_index = 0;
@@ -256,8 +260,8 @@ pub fn bar_chart(title: &str, y_label: &str, bars: &[Bar]) -> Result<String, Plo
             .y_desc(y_label)
             .axis_desc_style((FONT, 15).into_font().color(&INK))
             .label_style((FONT, 13).into_font().color(&INK))
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(215, 215, 215))
+            .light_line_style(LIGHT_GRID)
+            .bold_line_style(GRID)
             .draw()
             .map_err(draw_error)?;
         chart

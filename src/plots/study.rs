@@ -244,6 +244,8 @@ pub fn box_plot(report: &StudyReport) -> Result<String, PlotError> {
     let labels: Vec<String> = robots.iter().map(|r| robot_label(r)).collect();
     let (y0, y1) = chart::padded_range(st.iter().flat_map(|b| [b.min_wh_per_km, b.max_wh_per_km]))
         .unwrap_or((0.0, 1.0));
+    // Room above the highest whisker for the legend.
+    let y1 = y1 + 0.2 * (y1 - y0);
     let width = 0.7 / soils.len() as f64;
     render((chart::WIDTH, 480), |root| {
         let body = root
@@ -267,8 +269,8 @@ pub fn box_plot(report: &StudyReport) -> Result<String, PlotError> {
             .y_desc("energy consumption [Wh/km]")
             .axis_desc_style((FONT, 15).into_font().color(&INK))
             .label_style((FONT, 13).into_font().color(&INK))
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(215, 215, 215))
+            .light_line_style(chart::LIGHT_GRID)
+            .bold_line_style(chart::GRID)
             .draw()
             .map_err(draw_error)?;
         for (j, soil) in soils.iter().enumerate() {
