@@ -1,17 +1,18 @@
 //! The time loop (MODEL §2): every major step computes the held (discrete) quantities once from
 //! the state at t_k (§2.4–2.5), then integrates the continuous states with ode3 (§2.3).
 
+use super::battery::BatteryHint;
 use super::body::{self, AxleForces, HitchSystem};
 use super::control::{Commands, CycleReference, control_value};
 use super::kinematics::{Rotation, TineRowPose, Vec2, point_velocity, wheel_point};
 use super::model::{G, MAX_TINE_ROWS, Model, SPAWN_DEPTH_M, START_X_M, TineRowGeometry};
 use super::outcome::Sample;
-use super::powertrain::AxleState;
+use super::powertrain::{AxleState, MotorHint};
 use super::scenario::Drive;
 use super::terrain::{ExitPoint, OffGrid, Terrain};
-use super::tine::{TineAngles, TineForce, TineSoil, draft_force_with};
+use super::tine::{TineAngles, TineForce, TineShear, TineSoil, draft_force_with};
 use super::wheel_soil::{
-    ContactForces, TireInstance, apply_low_speed_rules, contact_forces, slip_ratio,
+    Angles, ContactForces, TireInstance, apply_low_speed_rules, contact_forces_with, slip_ratio,
 };
 
 /// Indices of the continuous state vector (MODEL §2.1) and of the energy integrals of §11.4.
@@ -141,7 +142,18 @@ fn tire(
     width: f64,
     soil: &super::wheel_soil::ContactSoil,
 ) -> ContactForces {
-    let mut f = contact_forces(h, slip, speed, radius, width, soil, &m.tire, &m.rule);
+    // The dynamics use only the sines and cosines of the application angles (MODEL §4.9).
+    let mut f = contact_forces_with(
+        h,
+        slip,
+        speed,
+        radius,
+        width,
+        soil,
+        &m.tire,
+        &m.rule,
+        Angles::SinCosOnly,
+    );
     let low_speed_factor = match instance {
         TireInstance::Front => m.drive != Drive::Fwd,
         TireInstance::Rear => m.drive == Drive::Fwd,
@@ -153,8 +165,10 @@ fn tire(
 
 /// Row-total Söhne forces: the normal tines in virgin soil below z = 0, the rut tines in the
 /// two-pass rut soil (MODEL §6.5, §8.6). Magnitudes.
+#[allow(clippy::too_many_arguments)]
 fn row_force(
     m: &Model,
+    shear: &TineShear,
     row: &TineRowGeometry,
     depth: f64,
     rut_depth: f64,
@@ -164,7 +178,7 @@ fn row_force(
 ) -> TineForce {
     let (tines, rut_tines) = (row.tines, row.rut_tines);
     let g = G;
-    let angles = TineAngles::new(angle, &m.tine_soil);
+    let angles = TineAngles::with_shear(angle, shear, m.tine_soil.tine_friction);
     let normal = draft_force_with(
         &angles,
         depth,
@@ -322,6 +336,7 @@ pub fn discrete_step(
     let mut tine_fz = [0.0; MAX_TINE_ROWS];
     let mut tine_tip_z = [0.0; MAX_TINE_ROWS];
     let (mut rows_fx, mut rows_fz, mut rows_moment) = (0.0, 0.0, 0.0);
+    let shear = TineShear::new(&m.tine_soil);
     for i in 0..m.row_count {
         let p = &rows[i];
         let g = &m.rows[i];
@@ -331,6 +346,7 @@ pub fn discrete_step(
         if vt > 0.0 {
             let f = row_force(
                 m,
+                &shear,
                 g,
                 -p.tip.z,
                 -(p.tip.z - ground.height_m),
@@ -468,9 +484,29 @@ fn spin_rate(spin: f64, torque: f64, inertia: f64) -> f64 {
     if spin <= 0.0 && d < 0.0 { 0.0 } else { d }
 }
 
+/// Table segments the previous stage's look-ups used (motor maps, battery tables): the three
+/// stages of a step evaluate them at nearly the same speeds.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StageHints {
+    front: MotorHint,
+    rear: MotorHint,
+    battery: BatteryHint,
+}
+
 /// Continuous derivatives at a stage (MODEL §2.4): held forces, continuous motor torque, battery,
 /// distances and energy integrals.
 pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
+    derivatives_from(m, t, y, held, &mut StageHints::default())
+}
+
+/// `derivatives`, with the table look-ups starting from `hints` (the same values).
+pub fn derivatives_from(
+    m: &Model,
+    t: f64,
+    y: &State,
+    held: &Held,
+    hints: &mut StageHints,
+) -> State {
     let mut d = [0.0; ix::LEN];
     let (vx, vz, omega, omega_t) = (y[ix::VX], y[ix::VZ], y[ix::OMEGA], y[ix::HARROW_OMEGA]);
     d[ix::X] = vx;
@@ -493,7 +529,16 @@ pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
     let spin_f = y[ix::SPIN_FRONT].max(0.0);
     let spin_r = y[ix::SPIN_REAR].max(0.0);
     let spin_h = y[ix::SPIN_HARROW].max(0.0);
-    let (front, rear) = axle_states(m, y, &held.commands);
+    let cmd = &held.commands;
+    let front = m.front_drive.state_from(
+        spin_f,
+        cmd.throttle_front,
+        cmd.brake_front,
+        &mut hints.front,
+    );
+    let rear = m
+        .rear_drive
+        .state_from(spin_r, cmd.throttle_rear, cmd.brake_rear, &mut hints.rear);
     d[ix::SPIN_FRONT] = spin_rate(
         spin_f,
         front.axle_torque_nm - 2.0 * held.torque_front,
@@ -508,7 +553,7 @@ pub fn derivatives(m: &Model, t: f64, y: &State, held: &Held) -> State {
 
     // MODEL §10.5: battery.
     let power = m.auxiliary_w + front.electrical_power_w + rear.electrical_power_w;
-    let b = m.battery.state(y[ix::SOD], power);
+    let b = m.battery.state_from(y[ix::SOD], power, &mut hints.battery);
     d[ix::SOD] = b.current_a / (3600.0 * m.battery.capacity_ah);
     d[ix::BATTERY_ENERGY] = b.open_circuit_voltage_v * b.current_a;
     d[ix::BATTERY_LOSS] = b.resistance_ohm * b.current_a * b.current_a;
@@ -557,9 +602,10 @@ fn stage(y: &State, k: &State, dt: f64) -> State {
 /// One ode3 (Bogacki–Shampine) step with the held quantities (MODEL §2.3).
 pub fn ode3(m: &Model, t: f64, y: &State, held: &Held) -> State {
     let h = m.h;
-    let k1 = derivatives(m, t, y, held);
-    let k2 = derivatives(m, t + 0.5 * h, &stage(y, &k1, 0.5 * h), held);
-    let k3 = derivatives(m, t + 0.75 * h, &stage(y, &k2, 0.75 * h), held);
+    let mut hints = StageHints::default();
+    let k1 = derivatives_from(m, t, y, held, &mut hints);
+    let k2 = derivatives_from(m, t + 0.5 * h, &stage(y, &k1, 0.5 * h), held, &mut hints);
+    let k3 = derivatives_from(m, t + 0.75 * h, &stage(y, &k2, 0.75 * h), held, &mut hints);
     let mut out = *y;
     for i in 0..ix::LEN {
         out[i] += h * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
