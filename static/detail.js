@@ -7,9 +7,20 @@ import { API, get, dismiss, plotUrl, finished, plots, ApiError } from './api.js'
 
 /** A plot as an image with a caption and a link to the SVG. */
 export function plotFigure(src, title, alt) {
-  return h('figure', { class: 'plot' },
-    h('img', { src, alt, loading: 'lazy', width: 800 }),
+  const img = h('img', { src, alt, loading: 'lazy', width: 800 });
+  const figure = h('figure', { class: 'plot' }, img,
     h('figcaption', {}, title, ' · ', h('a', { href: src }, 'SVG')));
+  // A plot the server cannot draw answers with a problem document: show why instead.
+  img.addEventListener('error', async () => {
+    let why = 'the plot could not be loaded';
+    try {
+      const r = await fetch(src, { headers: { Accept: 'application/problem+json' } });
+      const p = await r.json();
+      why = p.detail || p.title || why;
+    } catch (_) { /* keep the general sentence */ }
+    img.replaceWith(h('p', { class: 'plot-missing' }, `${title}: ${why}`));
+  });
+  return figure;
 }
 
 function statusBlock(j) {
