@@ -2,6 +2,7 @@
 //! deformable soil. `sim` is the pure simulation core.
 
 pub mod cli;
+pub mod dashboard;
 pub mod field;
 pub mod plots;
 pub mod sim;

@@ -564,3 +564,31 @@ fn a_real_short_run_draws_every_simulation_plot() {
         }
     }
 }
+
+#[test]
+fn the_catalog_lists_every_plot_and_channel_and_a_stored_series_plots_again() {
+    let c = plots::catalog();
+    assert_eq!(c.plots.len(), PlotName::ALL.len());
+    let v = serde_json::to_value(&c).unwrap();
+    assert_eq!(
+        v["plots"][0],
+        json!({"name": "speed", "title": "Speed", "source": "simulation"})
+    );
+    assert_eq!(v["plots"][9]["source"], json!("study"));
+    assert!(
+        v["channels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|ch| ch["name"] == "speed_kmh")
+    );
+    // Columns as a store keeps them come back as a series with units, and plot.
+    let s = series(30);
+    let names: Vec<String> = s.columns.iter().map(|c| c.name.clone()).collect();
+    let data: Vec<Vec<f64>> = s.columns.iter().map(|c| c.values.clone()).collect();
+    let back = plots::series_from_columns(0.05, &names, &data);
+    assert_eq!(back, s);
+    let o = outcome(Some(600.0), Some(back));
+    let svg = read(&plots::simulation_plot(PlotName::Draft, &o).unwrap());
+    assert_eq!(svg.polylines.len(), 1);
+}

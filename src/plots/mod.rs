@@ -176,3 +176,62 @@ impl PlotError {
 pub fn notice_svg(title: &str, error: &PlotError) -> String {
     chart::notice(title, &error.to_string())
 }
+
+/// One entry of [`catalog`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PlotInfo {
+    pub name: &'static str,
+    pub title: &'static str,
+    /// `simulation`, `study` or `wheel_curve`: the kind of job it is drawn from.
+    pub source: &'static str,
+}
+
+/// What the API lists at `GET /api/v1/plots`: every plot by name, and the series channels a
+/// comparison can overlay.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PlotCatalog {
+    pub plots: Vec<PlotInfo>,
+    pub channels: &'static [crate::sim::outcome::ChannelInfo],
+}
+
+/// Every plot and channel (see [`PlotCatalog`]).
+pub fn catalog() -> PlotCatalog {
+    PlotCatalog {
+        plots: PlotName::ALL
+            .iter()
+            .map(|p| PlotInfo {
+                name: p.name(),
+                title: p.title(),
+                source: match p.source() {
+                    PlotSource::Simulation => "simulation",
+                    PlotSource::Study => "study",
+                    PlotSource::WheelCurve => "wheel_curve",
+                },
+            })
+            .collect(),
+        channels: crate::sim::outcome::CHANNELS,
+    }
+}
+
+/// A [`crate::sim::outcome::Series`] from stored columns (names and values, `time_s` among
+/// them), each channel with its unit: how the API gives a stored series back to the plots.
+pub fn series_from_columns(
+    interval_s: f64,
+    names: &[String],
+    data: &[Vec<f64>],
+) -> crate::sim::outcome::Series {
+    crate::sim::outcome::Series {
+        interval_s,
+        columns: names
+            .iter()
+            .zip(data)
+            .map(|(name, values)| crate::sim::outcome::Column {
+                name: name.clone(),
+                unit: crate::sim::outcome::channel_info(name)
+                    .map_or("", |c| c.unit)
+                    .to_owned(),
+                values: values.clone(),
+            })
+            .collect(),
+    }
+}
