@@ -84,15 +84,21 @@ struct Server {
 impl Server {
     fn start() -> Server {
         let dir = TempDir::new("dashboard-db");
-        let mut child = Command::new(env!("CARGO_BIN_EXE_tilth"))
+        let child = Command::new(env!("CARGO_BIN_EXE_tilth"))
             .args(["serve", "--addr", "127.0.0.1:0", "--workers", "2", "--db"])
             .arg(dir.0.join("tilth.db"))
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
             .expect("tilth serve starts");
+        // Owned by the server from here, so that a failure below still stops the process.
+        let mut server = Server {
+            child,
+            root: String::new(),
+            _dir: dir,
+        };
         let (tx, rx) = mpsc::channel();
-        let stderr = child.stderr.take().unwrap();
+        let stderr = server.child.stderr.take().unwrap();
         std::thread::spawn(move || {
             for line in BufReader::new(stderr).lines().map_while(Result::ok) {
                 let _ = tx.send(line);
@@ -105,11 +111,8 @@ impl Server {
                 .expect("the server logs its address");
             if let Some(rest) = line.split("http://").nth(1) {
                 let addr = rest.split('/').next().unwrap().to_owned();
-                return Server {
-                    child,
-                    root: format!("http://{addr}"),
-                    _dir: dir,
-                };
+                server.root = format!("http://{addr}");
+                return server;
             }
         }
     }
