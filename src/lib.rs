@@ -3,8 +3,10 @@
 
 pub mod api;
 pub mod cli;
+pub mod dashboard;
 pub mod field;
 pub mod jobs;
+pub mod plots;
 pub mod sim;
 pub mod store;
 pub mod study;
