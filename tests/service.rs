@@ -637,7 +637,7 @@ async fn landing_conformance_processes_and_openapi() {
         .iter()
         .map(|p| p["id"].as_str().unwrap())
         .collect();
-    assert_eq!(ids, ["simulate", "study", "wheel-curve"]);
+    assert_eq!(ids, ["simulate", "study", "wheel-curve", "field-plan"]);
     let (_, study) = s.get("/processes/study").await;
     assert_eq!(
         study["jobControlOptions"],

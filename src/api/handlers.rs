@@ -252,7 +252,7 @@ pub async fn processes(State(state): State<AppState>) -> Json<ProcessList> {
 
 /// One process with the JSON Schema of every input and output.
 #[utoipa::path(get, path = "/api/v1/processes/{id}", tag = "OGC API – Processes",
-    params(("id" = String, Path, description = "simulate, study or wheel-curve")),
+    params(("id" = String, Path, description = "simulate, study, wheel-curve or field-plan")),
     responses(
         (status = 200, description = "Process description", body = ProcessDoc),
         (status = 404, description = "No such process", body = Problem, content_type = "application/problem+json")))]
@@ -309,7 +309,7 @@ fn with_headers(mut r: Response, location: &str, applied: Option<&'static str>) 
 /// earlier one under the same model version answers with that job (200) unless `force=true`.
 #[utoipa::path(post, path = "/api/v1/processes/{id}/execution", tag = "OGC API – Processes",
     params(
-        ("id" = String, Path, description = "simulate, study or wheel-curve"),
+        ("id" = String, Path, description = "simulate, study, wheel-curve or field-plan"),
         ("force" = Option<bool>, Query, description = "run again even if an equal request has a job"),
         ("Prefer" = Option<String>, Header, description = "respond-async or respond-sync")),
     request_body = Execute,

@@ -204,6 +204,22 @@ pub fn transport_request(spec: &ScenarioSpec, speed_kmh: f64) -> SimulateRequest
     }
 }
 
+/// The short cycle of a mode: `long`'s scenario over [`SHORT_M`] with the set depth and gain
+/// that `long`'s calibration found (`long_result`), neither calibrated again.
+pub fn short_request(long: &SimulateRequest, long_result: &SimulationResult) -> SimulateRequest {
+    let speed_kmh = cycle_patch(&long.scenario)
+        .speed_kmh
+        .expect("the planner sets the speed");
+    let mut short = long.clone();
+    short.scenario = with_cycle(&long.scenario, speed_kmh, SHORT_M);
+    let mut implement = implement_patch(&short.scenario);
+    implement.set_depth_m = Some(long_result.calibration.set_depth_m);
+    short.scenario.implement = Some(PartSpec::Patch(implement));
+    short.target_depth_m = None;
+    short.p_gain = Some(GainChoice::Fixed(long_result.calibration.p_gain));
+    short
+}
+
 /// Measures a mode: the long cycle as `long` asks (calibrating depth and gain), then the short
 /// one with the set depth and gain it found.
 pub fn measure(sim: &mut dyn Simulator, long: &SimulateRequest) -> Result<ModeCost, CostError> {
@@ -220,14 +236,7 @@ pub fn measure(sim: &mut dyn Simulator, long: &SimulateRequest) -> Result<ModeCo
                 .unwrap_or_else(|| "the run did not succeed".into()),
         )
     })?;
-    let mut short = long.clone();
-    short.scenario = with_cycle(&long.scenario, speed_kmh, SHORT_M);
-    let mut implement = implement_patch(&short.scenario);
-    implement.set_depth_m = Some(a.calibration.set_depth_m);
-    short.scenario.implement = Some(PartSpec::Patch(implement));
-    short.target_depth_m = None;
-    short.p_gain = Some(GainChoice::Fixed(a.calibration.p_gain));
-    let b = sim.simulate(&short)?;
+    let b = sim.simulate(&short_request(long, &a))?;
     let main_short = b.outcome.main_cycle.ok_or_else(|| {
         CostError::Failed(format!(
             "the {SHORT_M} m cycle failed where the {LONG_M} m one succeeded: {}",

@@ -25,6 +25,7 @@ use utoipa::ToSchema;
 pub use energy::{Execute, Memoized, ModeCost, Simulator};
 pub use request::{FieldPlanRequest, ValidFieldPlan};
 
+use crate::sim::request::{SimulateRequest, SimulationResult};
 use crate::sim::{Flow, SimError};
 use plan::{Battery, Costs, Leg, LegKind};
 use request::{NumberOrAuto, Objective};
@@ -260,26 +261,16 @@ pub fn plan(
             }
         })
     };
-    let turning = measure(
-        sim,
-        "turning",
-        energy::transport_request(&r.scenario, r.turning_speed_kmh),
-    )?;
+    let mut longs = long_requests(valid).into_iter();
+    let mut next_long = || longs.next().expect("a long request per mode");
+    let turning = measure(sim, "turning", next_long())?;
     tick(observer, 2)?;
-    let transport = measure(
-        sim,
-        "transport",
-        energy::transport_request(&r.scenario, r.transport_speed_kmh),
-    )?;
+    let transport = measure(sim, "transport", next_long())?;
     tick(observer, 2)?;
     let mut best: Option<(f64, FieldPlan)> = None;
     let mut curve = Vec::new();
     for &speed in &valid.speeds_kmh {
-        let working = measure(
-            sim,
-            "working",
-            energy::working_request(&r.scenario, r.target_depth_m, speed),
-        );
+        let working = measure(sim, "working", next_long());
         tick(observer, 2)?;
         let attempt = working.and_then(|working| {
             let costs = Costs {
@@ -349,6 +340,50 @@ pub fn plan(
                 .join("; "),
         )),
     }
+}
+
+/// The calibrated (long) simulation of every mode, in the order [`plan`] measures them:
+/// turning, transport, then working at each speed of [`ValidFieldPlan::speeds_kmh`]. Each
+/// mode's short cycle depends on what its long one's calibration found
+/// ([`energy::short_request`]).
+pub fn long_requests(valid: &ValidFieldPlan) -> Vec<SimulateRequest> {
+    let r = &valid.request;
+    let mut out = vec![
+        energy::transport_request(&r.scenario, r.turning_speed_kmh),
+        energy::transport_request(&r.scenario, r.transport_speed_kmh),
+    ];
+    out.extend(
+        valid
+            .speeds_kmh
+            .iter()
+            .map(|&v| energy::working_request(&r.scenario, r.target_depth_m, v)),
+    );
+    out
+}
+
+/// The simulations [`plan`] needs that `known` cannot answer yet, given those it can: the long
+/// cycle of every mode it has no result for, and the short cycle of every mode whose long one
+/// succeeded (a failed long cycle needs nothing more; the plan reports it). Empty: [`plan`]
+/// with a simulator that answers as `known` does runs no new simulation. A job service
+/// submits these and asks again once they are done (at most twice per plan).
+pub fn simulations_needed(
+    valid: &ValidFieldPlan,
+    known: &mut dyn FnMut(&SimulateRequest) -> Option<SimulationResult>,
+) -> Vec<SimulateRequest> {
+    let mut needed = Vec::new();
+    for long in long_requests(valid) {
+        match known(&long) {
+            None => needed.push(long),
+            Some(a) if a.outcome.main_cycle.is_some() => {
+                let short = energy::short_request(&long, &a);
+                if known(&short).is_none() {
+                    needed.push(short);
+                }
+            }
+            Some(_) => {}
+        }
+    }
+    needed
 }
 
 /// The swath bearing: the request's, or the candidate with the least estimated working time

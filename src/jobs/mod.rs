@@ -7,6 +7,7 @@
 //! channel, so a simulation never occupies a tokio worker thread and the API stays responsive
 //! while both cores simulate.
 
+pub mod field_plan;
 pub mod metrics;
 pub mod process;
 pub mod series;
@@ -25,7 +26,7 @@ use serde_json::{Value, json};
 use tokio::sync::{Notify, Semaphore, broadcast, oneshot, watch};
 
 use self::metrics::Metrics;
-use self::process::{JobContext, JobFailure, Process, ProcessDescription};
+use self::process::{JobContext, JobFailure, Next, Process, ProcessDescription, SubRequest};
 use self::status::{now_ms, status_info};
 use crate::sim::validate::{Code, FieldError};
 use crate::store::{
@@ -234,6 +235,7 @@ impl Service {
             Arc::new(simulate::Simulate),
             Arc::new(study::Study),
             Arc::new(wheel_curve::WheelCurve),
+            Arc::new(field_plan::FieldPlanProcess),
         ]
     }
 
@@ -795,15 +797,73 @@ impl Service {
     }
 
     /// `Ok(None)`: stopped (dismissed, shutdown, lost lease).
+    ///
+    /// In rounds: the sub-requests known up front get their jobs, then, each time every linked
+    /// job has succeeded, the process says what more it needs ([`Process::next`]) until it has
+    /// its results. A study has one round; a field plan two (each mode's short cycle depends
+    /// on what its long cycle's calibration found). Every sub-job is linked (`job_links`) as
+    /// it is submitted, so a resumed job waits for the jobs it already has and asks only for
+    /// the rest: `next` is a function of their results.
     async fn coordinate(
         &self,
         row: &JobRow,
         process: &Arc<dyn Process>,
         control: &Control,
     ) -> Result<Option<Value>, (String, String)> {
-        let store_err = |e: StoreError| ("store".to_owned(), e.to_string());
         let subs = process.fan_out(&row.inputs).unwrap_or_default();
-        let total = subs.len();
+        if !self.link_children(row, control, 0, &subs).await? {
+            return Ok(None);
+        }
+        let expected = {
+            let (p, inputs) = (process.clone(), row.inputs.clone());
+            tokio::task::spawn_blocking(move || p.expected_parts(&inputs))
+                .await
+                .ok()
+                .flatten()
+        };
+        loop {
+            let Some(parts) = self.await_children(row, process, control, expected).await? else {
+                return Ok(None);
+            };
+            let (tx, rx) = oneshot::channel();
+            let p = process.clone();
+            let normalized = row.inputs.clone();
+            let given = parts.clone();
+            self.pool.spawn(move || {
+                let _ = tx.send(p.next(&normalized, &given));
+            });
+            let more = match rx.await {
+                Ok(Ok(Next::Done(v))) => return Ok(Some(v)),
+                Ok(Ok(Next::More(more))) => more,
+                Ok(Err(JobFailure::Failed { code, detail })) => return Err((code, detail)),
+                Ok(Err(JobFailure::Cancelled)) | Err(_) => return Ok(None),
+            };
+            if more.is_empty() {
+                return Err((
+                    "internal_error".into(),
+                    format!(
+                        "{} asked for nothing more and gave no results",
+                        row.process_id
+                    ),
+                ));
+            }
+            if !self.link_children(row, control, parts.len(), &more).await? {
+                return Ok(None);
+            }
+        }
+    }
+
+    /// Makes sure sub-request `i` of `subs` has a job linked at `start + i` (deduplicated, so
+    /// an equal request's job answers it; a failed or dismissed one is replaced). `Ok(false)`:
+    /// stopped.
+    async fn link_children(
+        &self,
+        row: &JobRow,
+        control: &Control,
+        start: usize,
+        subs: &[SubRequest],
+    ) -> Result<bool, (String, String)> {
+        let store_err = |e: StoreError| ("store".to_owned(), e.to_string());
         let linked: HashMap<i64, JobRow> = self
             .store
             .links(&row.id)
@@ -813,11 +873,12 @@ impl Service {
             .collect();
         let mut created = 0;
         for (i, sub) in subs.iter().enumerate() {
+            let idx = (start + i) as i64;
             if control.stop.load(Ordering::SeqCst) {
-                return Ok(None);
+                return Ok(false);
             }
             if linked
-                .get(&(i as i64))
+                .get(&idx)
                 .is_some_and(|c| !matches!(c.status, Status::Dismissed | Status::Failed))
             {
                 continue;
@@ -825,9 +886,12 @@ impl Service {
             let child = self
                 .process(sub.process)
                 .ok_or_else(|| ("no_such_process".to_owned(), sub.process.to_owned()))?;
-            let prepared = child
-                .prepare(&sub.inputs)
-                .map_err(|e| ("invalid_case".to_owned(), format!("case {i}: {}", json!(e))))?;
+            let prepared = child.prepare(&sub.inputs).map_err(|e| {
+                (
+                    "invalid_case".to_owned(),
+                    format!("sub-request {idx}: {}", json!(e)),
+                )
+            })?;
             let submitted = self
                 .store
                 .submit(
@@ -853,15 +917,30 @@ impl Service {
                 self.metrics.dedup_hits.fetch_add(1, Ordering::Relaxed);
             }
             self.store
-                .link(&row.id, i as i64, &submitted.row().id)
+                .link(&row.id, idx, &submitted.row().id)
                 .await
                 .map_err(store_err)?;
         }
         tracing::info!(
-            "study {}: {total} cases, {created} new jobs, {} answered by existing jobs",
+            "{} {}: {} sub-requests from {start}, {created} new jobs, {} answered by existing jobs",
+            row.process_id,
             row.id,
-            total - created
+            subs.len(),
+            subs.len() - created
         );
+        Ok(true)
+    }
+
+    /// Follows the linked jobs until every one has succeeded, heartbeating progress, and
+    /// returns their results in link order; `Ok(None)`: stopped.
+    async fn await_children(
+        &self,
+        row: &JobRow,
+        process: &Arc<dyn Process>,
+        control: &Control,
+        expected: Option<usize>,
+    ) -> Result<Option<Vec<(String, Value)>>, (String, String)> {
+        let store_err = |e: StoreError| ("store".to_owned(), e.to_string());
         let mut tick = tokio::time::interval(self.config.heartbeat);
         tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
         loop {
@@ -884,11 +963,12 @@ impl Service {
                     ),
                 ));
             }
+            let total = links.len();
             let done = links
                 .iter()
                 .filter(|(_, c)| c.status == Status::Successful)
                 .count();
-            if done == total && links.len() == total {
+            if done == total {
                 let mut parts = Vec::with_capacity(total);
                 for (i, c) in &links {
                     let r = self
@@ -901,28 +981,15 @@ impl Service {
                         })?;
                     parts.push((c.id.clone(), r.document));
                 }
-                let (tx, rx) = oneshot::channel();
-                let p = process.clone();
-                let normalized = row.inputs.clone();
-                self.pool.spawn(move || {
-                    let _ = tx.send(p.combine(&normalized, &parts));
-                });
-                return match rx.await {
-                    Ok(Ok(v)) => Ok(Some(v)),
-                    Ok(Err(JobFailure::Failed { code, detail })) => Err((code, detail)),
-                    Ok(Err(JobFailure::Cancelled)) | Err(_) => Ok(None),
-                };
+                return Ok(Some(parts));
             }
-            let pct = if total == 0 {
-                0
-            } else {
-                (100 * done / total) as i64
-            };
+            let of = expected.unwrap_or(total).max(total);
+            let pct = (100 * done).checked_div(of).unwrap_or(0) as i64;
             self.beat(
                 row,
                 control,
                 pct.min(99),
-                &format!("{done} of {total} cases done"),
+                &process.progress_message(done, total),
             )
             .await;
         }
@@ -991,7 +1058,7 @@ pub fn has_series(row: &JobRow) -> bool {
 /// The HTTP status a failed job's results answer with.
 fn failure_status(code: &str) -> u16 {
     match code {
-        "invalid_scenario" | "invalid_case" | "case_failed" => 422,
+        "invalid_scenario" | "invalid_case" | "case_failed" | "infeasible" => 422,
         _ => 500,
     }
 }

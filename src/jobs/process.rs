@@ -36,6 +36,15 @@ pub struct SubRequest {
     pub inputs: Value,
 }
 
+/// What a composite job does once every sub-request so far has its result.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Next {
+    /// Run these too (one job each, deduplicated), then ask again.
+    More(Vec<SubRequest>),
+    /// The job's results document.
+    Done(Value),
+}
+
 /// What a leaf job produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JobOutput {
@@ -65,7 +74,7 @@ pub trait JobContext {
     fn cancelled(&self) -> bool;
 }
 
-/// A process of the service (`simulate`, `wheel-curve`, `study`).
+/// A process of the service (`simulate`, `wheel-curve`, `study`, `field-plan`).
 pub trait Process: Send + Sync + 'static {
     fn id(&self) -> &'static str;
     fn description(&self) -> ProcessDescription;
@@ -78,9 +87,27 @@ pub trait Process: Send + Sync + 'static {
         normalized: &Value,
         ctx: &mut dyn JobContext,
     ) -> Result<JobOutput, JobFailure>;
-    /// A composite process's sub-requests (one job each); `None` for a leaf process.
+    /// A composite process's sub-requests known up front (one job each); `None` for a leaf
+    /// process. A process whose later sub-requests depend on earlier results answers the rest
+    /// from [`Process::next`].
     fn fan_out(&self, _normalized: &Value) -> Option<Vec<SubRequest>> {
         None
+    }
+    /// Once every sub-request so far (`parts`: in order, with their job ids) has succeeded:
+    /// more sub-requests, or the results. Called on a simulation thread; a function of
+    /// `parts`, so that a resumed job asks for the same ones again. The default is one round:
+    /// [`Process::combine`].
+    fn next(&self, normalized: &Value, parts: &[(String, Value)]) -> Result<Next, JobFailure> {
+        self.combine(normalized, parts).map(Next::Done)
+    }
+    /// How many sub-requests the job will have in all, when more than those known so far (for
+    /// its progress); `None`: those known.
+    fn expected_parts(&self, _normalized: &Value) -> Option<usize> {
+        None
+    }
+    /// The progress message of a composite job with `done` of its `known` sub-jobs done.
+    fn progress_message(&self, done: usize, known: usize) -> String {
+        format!("{done} of {known} cases done")
     }
     /// Combines the sub-requests' results (in order, with their job ids) into this job's results.
     fn combine(

@@ -13,11 +13,13 @@
 //! Module direction: `plots` uses `sim` and `study`, never the reverse; the API calls it.
 
 mod chart;
+mod field;
 mod rig;
 mod simulation;
 mod study;
 
 pub use chart::{MAX_LINE_POINTS, PALETTE};
+pub use field::{field_map, field_plot, speed_tradeoff};
 pub use rig::wheel_curves;
 pub use simulation::{compare, losses, simulation_plot};
 pub use study::{box_plot, study_plot, success_matrix};
@@ -31,6 +33,9 @@ pub enum PlotSource {
     Study,
     /// A wheel-rig sweep (`wheel-curve`): drawn from its [`crate::sim::rig::WheelCurve`].
     WheelCurve,
+    /// A field plan (`field-plan`): drawn from its [`crate::field::FieldPlan`] and the
+    /// validated request.
+    FieldPlan,
 }
 
 impl PlotSource {
@@ -40,6 +45,7 @@ impl PlotSource {
             PlotSource::Simulation => "simulation",
             PlotSource::Study => "study",
             PlotSource::WheelCurve => "wheel curve",
+            PlotSource::FieldPlan => "field plan",
         }
     }
 }
@@ -100,6 +106,10 @@ plot_names! {
     BoxPlot = "box_plot", Study, "Energy consumption per robot and soil";
     /// Longitudinal force, torque and sinkage against slip (Fig. 5).
     WheelCurve = "wheel_curve", WheelCurve, "Wheel rig";
+    /// The legs of every robot over the field, coloured by state of charge; depot and charges.
+    FieldMap = "field_map", FieldPlan, "Field plan map";
+    /// Total energy and finishing time against the working speed (`speed_kmh: "auto"`).
+    SpeedTradeoff = "speed_tradeoff", FieldPlan, "Speed trade-off";
 }
 
 impl PlotName {
@@ -182,7 +192,7 @@ pub fn notice_svg(title: &str, error: &PlotError) -> String {
 pub struct PlotInfo {
     pub name: &'static str,
     pub title: &'static str,
-    /// `simulation`, `study` or `wheel_curve`: the kind of job it is drawn from.
+    /// `simulation`, `study`, `wheel_curve` or `field_plan`: the kind of job it is drawn from.
     pub source: &'static str,
 }
 
@@ -206,6 +216,7 @@ pub fn catalog() -> PlotCatalog {
                     PlotSource::Simulation => "simulation",
                     PlotSource::Study => "study",
                     PlotSource::WheelCurve => "wheel_curve",
+                    PlotSource::FieldPlan => "field_plan",
                 },
             })
             .collect(),

@@ -27,13 +27,15 @@ use super::validate::{Bound, Checker, FieldError, ValidationErrors};
     crate::study::StudySpec,
     crate::study::CaseResult,
     crate::study::report::StudyReport,
+    crate::field::FieldPlanRequest,
+    crate::field::FieldPlan,
     ValidationErrors,
     FieldError
 )))]
 struct Contract;
 
 /// The committed schema files: (file name under `openapi/schemas/`, root component).
-pub const FILES: [(&str, &str); 9] = [
+pub const FILES: [(&str, &str); 11] = [
     ("simulate-request.json", "SimulateRequest"),
     ("simulation-result.json", "SimulationResult"),
     ("scenario.json", "Scenario"),
@@ -41,6 +43,8 @@ pub const FILES: [(&str, &str); 9] = [
     ("study-report.json", "StudyReport"),
     ("wheel-curve-request.json", "WheelCurveRequest"),
     ("wheel-curve.json", "WheelCurve"),
+    ("field-plan-request.json", "FieldPlanRequest"),
+    ("field-plan.json", "FieldPlan"),
     ("presets.json", "Catalog"),
     ("validation-errors.json", "ValidationErrors"),
 ];
