@@ -8,7 +8,7 @@
 //!   moves to them, and the layout holds at phone width.
 //! - `a_newcomer_runs_a_simulation_through_the_dashboard` runs against the real server (`tilth
 //!   serve` on an ephemeral port with a fresh SQLite file): a short simulation submitted through
-//!   the form until its summary and plots show. It is ignored until the job service is merged.
+//!   the form until its summary and plots show.
 //!
 //! Screenshots are left in `target/screenshots/`.
 //!
@@ -210,7 +210,6 @@ fn browser(profile: &TempDir, size: (u32, u32)) -> Browser {
 }
 
 #[test]
-#[ignore = "needs the job service (tilth serve), not merged yet"]
 fn a_newcomer_runs_a_simulation_through_the_dashboard() {
     if chromium().is_none() {
         return;
@@ -321,6 +320,11 @@ fn a_newcomer_runs_a_simulation_through_the_dashboard() {
         Some(format!("/api/v1/jobs/{id}/series?format=csv").as_str())
     );
     screenshot(&tab, "02-job-detail-1280.png");
+    js(
+        &tab,
+        "(document.querySelector('section.plots').scrollIntoView(), true)",
+    );
+    screenshot(&tab, "02b-job-plots-1280.png");
 
     // A validation error, shown next to the field its pointer names.
     tab.navigate_to(&format!("{}/#/new", server.root)).unwrap();
@@ -371,6 +375,102 @@ fn a_newcomer_runs_a_simulation_through_the_dashboard() {
         "the job in the list",
     );
     assert!(row.as_str().unwrap().contains("successful"), "{row}");
+
+    // Compare: the finished job is offered and one channel of it is overlaid.
+    tab.navigate_to(&format!("{}/#/compare", server.root))
+        .unwrap();
+    wait_for(
+        &tab,
+        &format!("document.querySelector('input[name=jobs][value=\"{id}\"]')?.checked"),
+        Duration::from_secs(20),
+        "the job among the simulations to compare",
+    );
+    set(&tab, "channel", "state_of_charge");
+    js(
+        &tab,
+        "(document.querySelector('#comparison').closest('main').querySelector('form').requestSubmit(), true)",
+    );
+    let overlaid = wait_for(
+        &tab,
+        "(() => { const i = document.querySelector('#comparison img'); \
+           return i && i.complete && i.naturalWidth > 0 && i.getAttribute('src'); })()",
+        Duration::from_secs(30),
+        "the comparison plot",
+    );
+    let src = overlaid.as_str().unwrap();
+    assert!(
+        src.contains(&id) && src.contains("channel=state_of_charge"),
+        "{src}"
+    );
+    screenshot(&tab, "04-compare-1280.png");
+
+    // A grid study through the studies page: its matrix fills in, then the report shows.
+    tab.navigate_to(&format!("{}/#/studies", server.root))
+        .unwrap();
+    wait_for(
+        &tab,
+        "document.querySelectorAll('input[name=robots]').length",
+        Duration::from_secs(20),
+        "the study form",
+    );
+    set(&tab, "target_depths_m", "0.05");
+    set(&tab, "speeds_kmh", "6");
+    js(
+        &tab,
+        "(document.querySelector('input[name=target_depths_m]').form.requestSubmit(), true)",
+    );
+    wait_for(
+        &tab,
+        "location.hash.startsWith('#/jobs/') && location.hash",
+        Duration::from_secs(20),
+        "the study's page",
+    );
+    let report = wait_for(
+        &tab,
+        "[...document.querySelectorAll('#job-results p')].map(p => p.innerText).find(t => / cases successful/.test(t))",
+        Duration::from_secs(240),
+        "the study's report",
+    );
+    assert!(
+        report.as_str().unwrap().ends_with("of 2 cases successful."),
+        "{report}"
+    );
+    let matrix = wait_for(
+        &tab,
+        "(() => { const i = [...document.querySelectorAll('figure.plot img')] \
+           .find(i => i.src.includes('/plots/success_matrix.svg')); \
+           return i && i.complete && i.naturalWidth > 0 ? i.naturalWidth : 0; })()",
+        Duration::from_secs(30),
+        "the success matrix",
+    );
+    assert!(matrix.as_f64().unwrap() > 100.0);
+    let paper_free = js(&tab, "document.body.innerText").to_string();
+    assert!(paper_free.contains("Trends"), "{paper_free}");
+    screenshot(&tab, "05-study-1280.png");
+
+    // At phone width the job page still reads top to bottom without sideways scrolling.
+    let phone_profile = TempDir::new("chromium-profile-phone");
+    let phone_browser = browser(&phone_profile, (390, 844));
+    let phone = phone_browser.new_tab().unwrap();
+    phone
+        .navigate_to(&format!("{}/#/jobs/{id}", server.root))
+        .unwrap();
+    wait_for(
+        &phone,
+        "document.querySelector('.verdict')?.innerText",
+        Duration::from_secs(30),
+        "the job page at phone width",
+    );
+    let overflow = js(
+        &phone,
+        "document.documentElement.scrollWidth <= window.innerWidth + 1",
+    );
+    assert_eq!(
+        overflow,
+        Value::Bool(true),
+        "no sideways scrolling at 390 px"
+    );
+    screenshot(&phone, "06-job-detail-phone.png");
 }
 
 /// The Content-Security-Policy the tiny server sends with every page: no inline script or

@@ -427,7 +427,7 @@ fn cheap_cases(n: usize) -> Vec<study::Case> {
             .unwrap()
         })
         .collect();
-    study::expand(&StudySpec::Cases(CaseList { cases })).unwrap()
+    study::expand(&StudySpec::Cases(CaseList(cases))).unwrap()
 }
 
 #[test]

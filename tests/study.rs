@@ -20,7 +20,7 @@ fn case(robot: &str, soil: &str, depth: f64, speed: f64) -> SimulateRequest {
 }
 
 fn run(cases: Vec<SimulateRequest>) -> Vec<study::CaseResult> {
-    let cases = study::expand(&StudySpec::Cases(CaseList { cases })).unwrap();
+    let cases = study::expand(&StudySpec::Cases(CaseList(cases))).unwrap();
     let run = study::run(&cases, &|_, _| {}, &AtomicBool::new(false)).unwrap();
     assert!(!run.cancelled);
     run.results

@@ -114,12 +114,12 @@ fn link(href: impl Into<String>, rel: &str, title: &str) -> Link {
     Link::new(href, rel, "application/json", title)
 }
 
-fn job_href(id: &str) -> String {
+pub(super) fn job_href(id: &str) -> String {
     format!("{API_ROOT}/jobs/{id}")
 }
 
 /// Parses a query string; repeated keys keep the last value.
-fn query(raw: &Option<String>) -> HashMap<String, String> {
+pub(super) fn query(raw: &Option<String>) -> HashMap<String, String> {
     raw.as_deref()
         .map(|q| form_urlencoded::parse(q.as_bytes()).into_owned().collect())
         .unwrap_or_default()
@@ -160,7 +160,7 @@ fn int_param(
     }
 }
 
-async fn job_or_404(state: &AppState, id: &str) -> Result<JobRow, ApiError> {
+pub(super) async fn job_or_404(state: &AppState, id: &str) -> Result<JobRow, ApiError> {
     state
         .service
         .store()
@@ -170,7 +170,9 @@ async fn job_or_404(state: &AppState, id: &str) -> Result<JobRow, ApiError> {
 }
 
 fn info(row: &JobRow) -> StatusInfo {
-    status_info(row, crate::jobs::has_series(row))
+    let mut info = status_info(row, crate::jobs::has_series(row));
+    info.links.extend(super::plots::plot_links(row));
+    info
 }
 
 /// The landing page: what this API is and where its parts are.
@@ -417,7 +419,7 @@ pub async fn execute(
 }
 
 /// The results document of a finished job, or the problem its results answer with.
-async fn results_of(state: &AppState, row: &JobRow) -> Result<Value, ApiError> {
+pub(super) async fn results_of(state: &AppState, row: &JobRow) -> Result<Value, ApiError> {
     match row.status {
         Status::Accepted | Status::Running => {
             Err(ApiError::not_ready(&row.id, row.status.as_str()).at(job_href(&row.id)))
@@ -690,6 +692,40 @@ pub async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError
             "text/plain; version=0.0.4; charset=utf-8",
         )],
         text,
+    )
+        .into_response())
+}
+
+/// The results dashboard (`static/`, built into the binary).
+#[utoipa::path(get, path = "/", tag = "tilth",
+    responses((status = 200, description = "The dashboard's page", content_type = "text/html", body = String)))]
+pub async fn dashboard() -> Response {
+    dashboard_response("/").unwrap_or_else(|e| e.into_response())
+}
+
+/// The dashboard's other files (`/app.js`, `/style.css`, …).
+pub async fn dashboard_file(Path(file): Path<String>) -> Response {
+    dashboard_response(&file).unwrap_or_else(|e| e.into_response())
+}
+
+fn dashboard_response(path: &str) -> Result<Response, ApiError> {
+    let (content_type, body) = crate::dashboard::file(path).ok_or_else(|| {
+        ApiError::not_found(format!(
+            "there is nothing at /{}; the dashboard is at / and the API at {API_ROOT}",
+            path.trim_start_matches('/')
+        ))
+    })?;
+    Ok((
+        [
+            (header::CONTENT_TYPE, content_type),
+            (
+                header::CONTENT_SECURITY_POLICY,
+                crate::dashboard::CONTENT_SECURITY_POLICY,
+            ),
+            // The files change with the binary: revalidate on every load.
+            (header::CACHE_CONTROL, "no-cache"),
+        ],
+        body,
     )
         .into_response())
 }

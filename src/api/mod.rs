@@ -4,6 +4,7 @@
 
 pub mod error;
 pub mod handlers;
+pub mod plots;
 pub mod security;
 
 use std::net::SocketAddr;
@@ -51,6 +52,10 @@ pub struct AppState {
         handlers::dismiss,
         handlers::series,
         handlers::presets,
+        plots::catalog,
+        plots::job_plot,
+        plots::compare,
+        handlers::dashboard,
         security::limits_handler,
         handlers::healthz,
         handlers::readyz,
@@ -66,6 +71,7 @@ pub struct AppState {
         crate::study::report::StudyReport,
         crate::sim::validate::ValidationErrors,
         security::Limits,
+        crate::plots::PlotCatalog,
     )),
     tags(
         (name = "OGC API – Processes", description = "OGC API – Processes – Part 1: Core"),
@@ -154,6 +160,9 @@ pub fn router_with(service: Arc<Service>, security: Arc<security::SecurityConfig
         .route("/jobs/{id}", get(handlers::job).delete(handlers::dismiss))
         .route("/jobs/{id}/results", get(handlers::results))
         .route("/jobs/{id}/series", get(handlers::series))
+        .route("/jobs/{id}/plots/{file}", get(plots::job_plot))
+        .route("/plots", get(plots::catalog))
+        .route("/plots/compare.svg", get(plots::compare))
         .route("/presets", get(handlers::presets))
         .route("/limits", get(security::limits_handler))
         .route(
@@ -166,6 +175,8 @@ pub fn router_with(service: Arc<Service>, security: Arc<security::SecurityConfig
     Router::new()
         .nest(jobs::API_ROOT, api)
         .route(&format!("{}/", jobs::API_ROOT), get(handlers::landing))
+        .route("/", get(handlers::dashboard))
+        .route("/{file}", get(handlers::dashboard_file))
         .route("/healthz", get(handlers::healthz))
         .route("/readyz", get(handlers::readyz))
         .route("/metrics", get(handlers::metrics))

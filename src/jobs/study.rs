@@ -103,29 +103,12 @@ impl Process for Study {
                 parts.len()
             )));
         }
-        let mut results = Vec::with_capacity(cases.len());
-        for (i, (c, (_, doc))) in cases.iter().zip(parts).enumerate() {
-            let r: SimulationResult = serde_json::from_value(doc["result"].clone())
-                .map_err(|e| bad(format!("case {i}: {e}")))?;
-            results.push(CaseResult {
-                case_index: i,
-                robot: c["robot"].as_str().unwrap_or("custom").to_owned(),
-                soil: c["soil"].as_str().unwrap_or("custom").to_owned(),
-                target_depth_m: c["target_depth_m"].as_f64(),
-                target_speed_kmh: c["request"]["scenario"]["cycle"]["speed_kmh"]
-                    .as_f64()
-                    .unwrap_or(f64::NAN),
-                set_depth_m: r.calibration.set_depth_m,
-                depth_calibration: r.calibration.depth,
-                gain_search: r.calibration.gain,
-                effort: r.calibration.effort,
-                wall_time_s: doc["run"]["wall_time_s"].as_f64().unwrap_or(0.0),
-                outcome: Outcome {
-                    series: None,
-                    ..r.outcome
-                },
-            });
-        }
+        let results = cases
+            .iter()
+            .zip(parts)
+            .enumerate()
+            .map(|(i, (c, (_, doc)))| case_result(i, c, doc).map_err(bad))
+            .collect::<Result<Vec<_>, _>>()?;
         let with_paper = normalized["with_paper"].as_bool().unwrap_or(false);
         let report = StudyReport::assemble(&results, with_paper);
         let href = |id: &str| format!("{API_ROOT}/jobs/{id}");
@@ -168,4 +151,29 @@ impl Process for Study {
             .collect();
         Ok(json!({"report": report, "cases": cases, "cell_jobs": cell_jobs}))
     }
+}
+
+/// The result of case `i` of a study's normalized `cases`, from its `simulate` job's results
+/// document (the series left out).
+pub fn case_result(i: usize, case: &Value, doc: &Value) -> Result<CaseResult, String> {
+    let r: SimulationResult =
+        serde_json::from_value(doc["result"].clone()).map_err(|e| format!("case {i}: {e}"))?;
+    Ok(CaseResult {
+        case_index: i,
+        robot: case["robot"].as_str().unwrap_or("custom").to_owned(),
+        soil: case["soil"].as_str().unwrap_or("custom").to_owned(),
+        target_depth_m: case["target_depth_m"].as_f64(),
+        target_speed_kmh: case["request"]["scenario"]["cycle"]["speed_kmh"]
+            .as_f64()
+            .unwrap_or(f64::NAN),
+        set_depth_m: r.calibration.set_depth_m,
+        depth_calibration: r.calibration.depth,
+        gain_search: r.calibration.gain,
+        effort: r.calibration.effort,
+        wall_time_s: doc["run"]["wall_time_s"].as_f64().unwrap_or(0.0),
+        outcome: Outcome {
+            series: None,
+            ..r.outcome
+        },
+    })
 }

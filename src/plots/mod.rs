@@ -177,8 +177,47 @@ pub fn notice_svg(title: &str, error: &PlotError) -> String {
     chart::notice(title, &error.to_string())
 }
 
+/// What a job's plots are drawn from: its outcome, report or curve, read back from the store
+/// (for a study that is still running, the report of its finished cases).
+#[derive(Debug, Clone)]
+pub enum Subject {
+    Simulation(Box<crate::sim::Outcome>),
+    Study(Box<crate::study::report::StudyReport>),
+    /// A wheel-rig sweep with its label (the soil).
+    WheelCurve(String, Box<crate::sim::rig::WheelCurve>),
+}
+
+impl Subject {
+    pub fn source(&self) -> PlotSource {
+        match self {
+            Subject::Simulation(_) => PlotSource::Simulation,
+            Subject::Study(_) => PlotSource::Study,
+            Subject::WheelCurve(..) => PlotSource::WheelCurve,
+        }
+    }
+}
+
+/// The plot `name` of a job, or why it cannot be drawn (a plot of another kind of job among
+/// them).
+pub fn draw(name: PlotName, subject: &Subject) -> Result<String, PlotError> {
+    match subject {
+        Subject::Simulation(o) if name.source() == PlotSource::Simulation => {
+            simulation_plot(name, o)
+        }
+        Subject::Study(r) if name.source() == PlotSource::Study => study_plot(name, r),
+        Subject::WheelCurve(label, c) if name.source() == PlotSource::WheelCurve => {
+            wheel_curves(&[(label.as_str(), c)])
+        }
+        _ => Err(PlotError::WrongSource {
+            plot: name,
+            wanted: name.source().word(),
+            actual: subject.source().word(),
+        }),
+    }
+}
+
 /// One entry of [`catalog`].
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, utoipa::ToSchema)]
 pub struct PlotInfo {
     pub name: &'static str,
     pub title: &'static str,
@@ -188,7 +227,7 @@ pub struct PlotInfo {
 
 /// What the API lists at `GET /api/v1/plots`: every plot by name, and the series channels a
 /// comparison can overlay.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, utoipa::ToSchema)]
 pub struct PlotCatalog {
     pub plots: Vec<PlotInfo>,
     pub channels: &'static [crate::sim::outcome::ChannelInfo],

@@ -74,12 +74,10 @@ fn auto() -> GainChoice {
     GainChoice::AUTO
 }
 
-/// An explicit list of cases.
+/// An explicit list of cases: `{"cases": [request, …]}`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct CaseList {
-    pub cases: Vec<SimulateRequest>,
-}
+#[serde(transparent)]
+pub struct CaseList(pub Vec<SimulateRequest>);
 
 /// A validated case ready to run.
 #[derive(Debug, Clone, PartialEq)]
@@ -146,7 +144,7 @@ impl StudySpec {
             StudySpec::Grid(g) => g.requests("/grid"),
             StudySpec::Paper(p) => paper::grid(&p.overrides).requests("/paper"),
             StudySpec::Cases(list) => (
-                list.cases
+                list.0
                     .iter()
                     .enumerate()
                     .map(|(i, c)| (format!("/cases/{i}"), c.clone()))
