@@ -28,6 +28,7 @@ files! {
     "detail.js" => "text/javascript; charset=utf-8",
     "studies.js" => "text/javascript; charset=utf-8",
     "compare.js" => "text/javascript; charset=utf-8",
+    "field.js" => "text/javascript; charset=utf-8",
 }
 
 /// The file at a request path (`/` is `index.html`): its content type and contents.

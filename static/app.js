@@ -7,11 +7,12 @@ import { newJobView } from './newjob.js';
 import { detailView } from './detail.js';
 import { studiesView } from './studies.js';
 import { compareView } from './compare.js';
+import { fieldPlanView } from './field.js';
 
 const main = document.getElementById('main');
 let leave = null;
 
-/** The view of a location hash: `#/jobs`, `#/new`, `#/jobs/{id}`, `#/studies`, `#/compare`. */
+/** The view of a location hash: `#/jobs`, `#/new`, `#/jobs/{id}`, `#/studies`, `#/compare`, `#/field`. */
 function route(hash) {
   const path = hash.replace(/^#/, '') || '/jobs';
   const parts = path.split('/').filter(Boolean);
@@ -20,6 +21,7 @@ function route(hash) {
     case 'new': return { name: 'new', run: (el) => newJobView(el) };
     case 'studies': return { name: 'studies', run: (el) => studiesView(el) };
     case 'compare': return { name: 'compare', run: (el) => compareView(el) };
+    case 'field': return { name: 'field', run: (el) => fieldPlanView(el) };
     default: return { name: 'jobs', run: (el) => jobsView(el) };
   }
 }

@@ -4,6 +4,7 @@
 
 import { h, replace, num, time, badge, words, table } from './dom.js';
 import { API, get, dismiss, plotUrl, finished, plots, ApiError } from './api.js';
+import { fieldPlanResults } from './field.js';
 
 /** A plot as an image with a caption and a link to the SVG. */
 export function plotFigure(src, title, alt) {
@@ -143,6 +144,7 @@ async function results(el, j) {
     el.append(h('p', {}, h('a', { href: `${API}/jobs/${encodeURIComponent(j.jobID)}/results`, download: `${j.jobID}-study.json` }, 'Study results (JSON)')));
     return;
   }
+  if (j.processID === 'field-plan' && doc.summary) return fieldPlanResults(el, j.jobID, doc);
   if (j.processID === 'wheel-curve' && doc.curve) {
     el.append(plotFigure(plotUrl(j.jobID, 'wheel_curve'), 'Wheel rig', 'Longitudinal force, torque and sinkage against slip'));
     return;

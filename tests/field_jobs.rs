@@ -51,6 +51,41 @@ async fn results(s: &TestServer, id: &str) -> Value {
     doc
 }
 
+/// The hrefs of a job's status links.
+async fn info_links(s: &TestServer, id: &str) -> Vec<String> {
+    let (_, info) = s.get(&format!("/jobs/{id}")).await;
+    info["links"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l["href"].as_str().unwrap().to_owned())
+        .collect()
+}
+
+/// A job's plot as text, with the status it must answer (SVG when 200).
+async fn plot(s: &TestServer, id: &str, name: &str, want: u16) -> String {
+    let (status, ct, body) = s.get_text(&format!("/jobs/{id}/plots/{name}.svg")).await;
+    assert_eq!(status, want, "{body}");
+    if want == 200 {
+        assert_eq!(ct, "image/svg+xml");
+    }
+    body
+}
+
+fn count(doc: &roxmltree::Document, tag: &str) -> usize {
+    doc.descendants()
+        .filter(|n| n.tag_name().name() == tag)
+        .count()
+}
+
+fn texts(doc: &roxmltree::Document) -> String {
+    doc.descendants()
+        .filter(|n| n.tag_name().name() == "text")
+        .filter_map(|n| n.text())
+        .collect::<Vec<_>>()
+        .join(" | ")
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_field_plan_job_is_the_planners_plan_and_a_second_runs_no_simulation() {
     let s = common::start().await;
@@ -108,8 +143,50 @@ async fn a_field_plan_job_is_the_planners_plan_and_a_second_runs_no_simulation()
     assert_eq!(status, 200, "{again}");
     assert_eq!(again["jobID"], json!(id));
 
-    // Another field, same robot, soil and speeds: a new plan, no new simulation.
-    let wider = rectangle(50.0);
+    // The map is linked from the status and drawn; a plan at one speed has no trade-off.
+    let links = info_links(&s, &id).await;
+    assert!(
+        links.contains(&format!("/api/v1/jobs/{id}/plots/field_map.svg")),
+        "{links:?}"
+    );
+    assert!(
+        !links.iter().any(|l| l.contains("speed_tradeoff")),
+        "{links:?}"
+    );
+    let svg = plot(&s, &id, "field_map", 200).await;
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let legs = got
+        .geojson
+        .features
+        .iter()
+        .filter(|f| f.properties.kind != tilth::field::plan::LegKind::Charge)
+        .count();
+    assert!(
+        count(&doc, "polyline") >= legs + 1,
+        "a polyline per leg and the boundary"
+    );
+    let t = texts(&doc);
+    for want in [
+        "state of",
+        "x east [m]",
+        "depot (",
+        "left for the depot to charge",
+    ] {
+        assert!(t.contains(want), "no {want:?} in {t}");
+    }
+    let notice = plot(&s, &id, "speed_tradeoff", 404).await;
+    let notice: Value = serde_json::from_str(&notice).unwrap();
+    assert_eq!(notice["type"], "https://tilth.dev/problems/nothing-to-plot");
+    assert!(
+        notice["detail"].as_str().unwrap().contains("\"auto\""),
+        "{notice}"
+    );
+
+    // Another field, same robot, soil and speed (asked as "auto" over one speed): a new plan,
+    // no new simulation.
+    let mut wider = rectangle(50.0);
+    wider["speed_kmh"] = json!("auto");
+    wider["speed_search"] = json!({"min_kmh": 8, "max_kmh": 8, "step_kmh": 1});
     let started = Instant::now();
     let id2 = s.submit("field-plan", wider.clone()).await;
     let info = s.wait(&id2, Duration::from_secs(60)).await;
@@ -120,6 +197,24 @@ async fn a_field_plan_job_is_the_planners_plan_and_a_second_runs_no_simulation()
     let got2: FieldPlan = serde_json::from_value(results(&s, &id2).await).unwrap();
     assert_eq!(got2, direct_plan(&wider));
     assert!(got2.summary.field_area_ha > got.summary.field_area_ha);
+    assert_eq!(got2.speed_tradeoff.len(), 1);
+    let links = info_links(&s, &id2).await;
+    assert!(
+        links.contains(&format!("/api/v1/jobs/{id2}/plots/speed_tradeoff.svg")),
+        "{links:?}"
+    );
+    let svg = plot(&s, &id2, "speed_tradeoff", 200).await;
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let t = texts(&doc);
+    for want in [
+        "total energy [kWh]",
+        "finish [h]",
+        "working speed [km/h]",
+        "chosen (8 km/h)",
+    ] {
+        assert!(t.contains(want), "no {want:?} in {t}");
+    }
+    assert!(count(&doc, "circle") >= 2, "a point per panel");
     println!("a fully cached field-plan job: {cached_s:.3} s from submission to success");
     s.stop().await;
 }

@@ -12,7 +12,7 @@ use super::handlers::{job_href, job_or_404, query, results_of};
 use crate::jobs::has_series;
 use crate::jobs::series::Columns;
 use crate::jobs::status::Link;
-use crate::jobs::{simulate, study, wheel_curve};
+use crate::jobs::{field_plan, simulate, study, wheel_curve};
 use crate::plots::{self, PlotCatalog, PlotError, PlotName, PlotSource, Subject};
 use crate::sim::request::SimulationResult;
 use crate::sim::validate::{Bound, Code, FieldError};
@@ -36,7 +36,7 @@ pub async fn catalog() -> axum::Json<PlotCatalog> {
 #[utoipa::path(get, path = "/api/v1/jobs/{id}/plots/{name}.svg", tag = "tilth",
     params(
         ("id" = String, Path, description = "job id"),
-        ("name" = String, Path, description = "a plot name of `GET /api/v1/plots` for this kind of job (speed, slip, …, success_matrix, box_plot, wheel_curve)")),
+        ("name" = String, Path, description = "a plot name of `GET /api/v1/plots` for this kind of job (speed, slip, …, success_matrix, box_plot, wheel_curve, field_map, speed_tradeoff)")),
     responses(
         (status = 200, description = "The plot", content_type = "image/svg+xml", body = String),
         (status = 404, description = "No such job or plot, the job is not finished, or it recorded nothing this plot draws", body = Problem, content_type = "application/problem+json"),
@@ -174,7 +174,7 @@ pub async fn compare(
             match s {
                 Subject::Simulation(o) => outcomes.push((label.as_str(), o.as_ref())),
                 Subject::WheelCurve(_, c) => curves.push((label.as_str(), c.as_ref())),
-                Subject::Study(_) => {}
+                Subject::Study(_) | Subject::FieldPlan(..) => {}
             }
         }
         if curves.is_empty() {
@@ -196,6 +196,7 @@ pub fn plot_links(row: &JobRow) -> Vec<Link> {
         simulate::ID => PlotSource::Simulation,
         study::ID => PlotSource::Study,
         wheel_curve::ID => PlotSource::WheelCurve,
+        field_plan::ID => PlotSource::FieldPlan,
         _ => return Vec::new(),
     };
     let drawable = match row.status {
@@ -209,6 +210,8 @@ pub fn plot_links(row: &JobRow) -> Vec<Link> {
     PlotName::of(source)
         .into_iter()
         .filter(|p| source != PlotSource::Simulation || has_series(row) || *p == PlotName::Losses)
+        // A plan at one speed has no trade-off.
+        .filter(|p| *p != PlotName::SpeedTradeoff || row.inputs["speed_kmh"] == "auto")
         .map(|p| {
             Link::new(
                 format!("{}/plots/{}.svg", job_href(&row.id), p.name()),
@@ -265,6 +268,17 @@ async fn subject(state: &AppState, row: &JobRow) -> Result<Subject, ApiError> {
                 serde_json::from_value(doc["curve"].clone()).map_err(|e| corrupt(e.to_string()))?,
             ),
         )),
+        field_plan::ID => {
+            let plan: crate::field::FieldPlan =
+                serde_json::from_value(doc).map_err(|e| corrupt(e.to_string()))?;
+            // The stored request passes the gate again (the field in local metres).
+            let inputs = row.inputs.clone();
+            let (_, valid) = tokio::task::spawn_blocking(move || field_plan::validate(&inputs))
+                .await
+                .map_err(ApiError::internal)?
+                .map_err(|e| corrupt(format!("{e:?}")))?;
+            Ok(Subject::FieldPlan(Box::new(valid), Box::new(plan)))
+        }
         other => Err(ApiError::not_found(format!(
             "{other} jobs have no plots (GET /api/v1/plots lists the plots of each kind of job)"
         ))

@@ -588,10 +588,7 @@ mod tests {
         // The colour scale's steps, and two fills for the field and its hole.
         let rects = elements(&doc, "rect").len();
         assert!(rects >= SCALE_STEPS, "{rects} rects");
-        assert!(
-            elements(&doc, "polygon").len() >= 3,
-            "field, hole, depot"
-        );
+        assert!(elements(&doc, "polygon").len() >= 3, "field, hole, depot");
     }
 
     #[test]

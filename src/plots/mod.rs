@@ -195,6 +195,11 @@ pub enum Subject {
     Study(Box<crate::study::report::StudyReport>),
     /// A wheel-rig sweep with its label (the soil).
     WheelCurve(String, Box<crate::sim::rig::WheelCurve>),
+    /// A field plan with its validated request (the field in local metres).
+    FieldPlan(
+        Box<crate::field::ValidFieldPlan>,
+        Box<crate::field::FieldPlan>,
+    ),
 }
 
 impl Subject {
@@ -203,6 +208,7 @@ impl Subject {
             Subject::Simulation(_) => PlotSource::Simulation,
             Subject::Study(_) => PlotSource::Study,
             Subject::WheelCurve(..) => PlotSource::WheelCurve,
+            Subject::FieldPlan(..) => PlotSource::FieldPlan,
         }
     }
 }
@@ -217,6 +223,9 @@ pub fn draw(name: PlotName, subject: &Subject) -> Result<String, PlotError> {
         Subject::Study(r) if name.source() == PlotSource::Study => study_plot(name, r),
         Subject::WheelCurve(label, c) if name.source() == PlotSource::WheelCurve => {
             wheel_curves(&[(label.as_str(), c)])
+        }
+        Subject::FieldPlan(valid, plan) if name.source() == PlotSource::FieldPlan => {
+            field_plot(name, valid, plan)
         }
         _ => Err(PlotError::WrongSource {
             plot: name,
