@@ -162,7 +162,7 @@ async fn a_field_plan_job_is_the_planners_plan_and_a_second_runs_no_simulation()
         .filter(|f| f.properties.kind != tilth::field::plan::LegKind::Charge)
         .count();
     assert!(
-        count(&doc, "polyline") >= legs + 1,
+        count(&doc, "polyline") > legs,
         "a polyline per leg and the boundary"
     );
     let t = texts(&doc);
