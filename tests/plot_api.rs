@@ -8,76 +8,15 @@ mod common;
 
 use std::time::Duration;
 
+use common::svg::{Svg, read};
 use common::{TestServer, assert_problem, short_inputs};
 use serde_json::{Value, json};
 use tilth::plots::MAX_LINE_POINTS;
 
 const WAIT: Duration = Duration::from_secs(120);
 
-/// The texts and the (stroke, point count) of the data polylines of an SVG document (plotters
-/// draws tick marks as black polylines; no series is black).
-struct Svg {
-    texts: Vec<String>,
-    polylines: Vec<(String, usize)>,
-}
-
-fn read(svg: &str) -> Svg {
-    let doc = roxmltree::Document::parse(svg).unwrap_or_else(|e| panic!("not XML: {e}\n{svg}"));
-    assert_eq!(doc.root_element().tag_name().name(), "svg");
-    let of = |name: &str| {
-        doc.descendants()
-            .filter(|n| n.is_element() && n.tag_name().name() == name)
-            .collect::<Vec<_>>()
-    };
-    Svg {
-        texts: of("text")
-            .iter()
-            .map(|n| n.text().unwrap_or("").trim().to_owned())
-            .collect(),
-        polylines: of("polyline")
-            .iter()
-            .filter(|n| n.attribute("stroke") != Some("#000000"))
-            .map(|n| {
-                (
-                    n.attribute("stroke").unwrap_or("").to_owned(),
-                    n.attribute("points")
-                        .unwrap_or("")
-                        .split_whitespace()
-                        .count(),
-                )
-            })
-            .collect(),
-    }
-}
-
-impl Svg {
-    fn has_text(&self, t: &str) -> bool {
-        self.texts.iter().any(|x| x == t)
-    }
-    fn has_text_containing(&self, t: &str) -> bool {
-        self.texts.iter().any(|x| x.contains(t))
-    }
-}
-
-/// GET of an absolute path (`/api/v1/…`, as links carry them): status, content type, body.
-async fn fetch(s: &TestServer, path: &str) -> (u16, String, String) {
-    let r = s
-        .http
-        .get(format!("{}{path}", s.root))
-        .send()
-        .await
-        .unwrap();
-    let status = r.status().as_u16();
-    let ct = r
-        .headers()
-        .get("content-type")
-        .map(|v| v.to_str().unwrap().to_owned())
-        .unwrap_or_default();
-    (status, ct, r.text().await.unwrap())
-}
-
 async fn svg(s: &TestServer, path: &str) -> Svg {
-    let (status, ct, body) = fetch(s, path).await;
+    let (status, ct, body) = s.get_path(path).await;
     assert_eq!(status, 200, "{path}: {body}");
     assert_eq!(ct, "image/svg+xml", "{path}");
     read(&body)
@@ -154,12 +93,12 @@ async fn every_linked_plot_of_a_simulation_is_svg_holding_its_series() {
         ("nope.svg", "known plots: speed"),
         ("speed", "served as SVG"),
     ] {
-        let (status, ct, body) = fetch(&s, &format!("/api/v1/jobs/{id}/plots/{path}")).await;
+        let (status, ct, body) = s.get_path(&format!("/api/v1/jobs/{id}/plots/{path}")).await;
         assert_eq!(status, 404, "{path}: {body}");
         assert_eq!(ct, "application/problem+json");
         assert!(body.contains(needle), "{path}: {body}");
     }
-    let (status, _, _) = fetch(&s, "/api/v1/jobs/no-such-job/plots/speed.svg").await;
+    let (status, _, _) = s.get_path("/api/v1/jobs/no-such-job/plots/speed.svg").await;
     assert_eq!(status, 404);
 
     // The catalog lists the plots and the channels.
@@ -273,7 +212,7 @@ async fn a_running_study_draws_its_finished_cases_and_a_finished_one_all() {
                 .iter()
                 .any(|h| h.ends_with("success_matrix.svg"))
         );
-        let (status, _, body) = fetch(&s, &matrix).await;
+        let (status, _, body) = s.get_path(&matrix).await;
         if status == 200 && body.contains("1 of 1 cases successful") {
             break read(&body);
         }
@@ -337,13 +276,13 @@ async fn the_dashboard_is_served_at_the_root_under_its_policy() {
         .to_owned();
     assert_eq!(csp, tilth::dashboard::CONTENT_SECURITY_POLICY);
     assert!(r.text().await.unwrap().contains("<script type=\"module\""));
-    let (status, ct, body) = fetch(&s, "/app.js").await;
+    let (status, ct, body) = s.get_path("/app.js").await;
     assert_eq!(
         (status, ct.as_str()),
         (200, "text/javascript; charset=utf-8")
     );
     assert!(body.contains("import"));
-    let (status, ct, body) = fetch(&s, "/nothing.js").await;
+    let (status, ct, body) = s.get_path("/nothing.js").await;
     assert_eq!(status, 404, "{body}");
     assert_eq!(ct, "application/problem+json");
     s.stop().await;

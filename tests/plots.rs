@@ -3,6 +3,9 @@
 //! matrix has one cell per case with its Wh/km or its failure; what cannot be drawn is an error
 //! that says why, never a panic.
 
+mod common;
+
+use common::svg::read;
 use serde_json::json;
 use tilth::plots::{self, MAX_LINE_POINTS, PALETTE, PlotError, PlotName, PlotSource};
 use tilth::sim::calibrate::Effort;
@@ -14,64 +17,6 @@ use tilth::sim::rig::{self, WheelCurveRequest};
 use tilth::sim::{FailureReason, Outcome, Unobserved};
 use tilth::study::CaseResult;
 use tilth::study::report::StudyReport;
-
-/// What a test reads from an SVG document.
-struct Svg {
-    /// The text of every `<text>`, trimmed.
-    texts: Vec<String>,
-    /// (stroke colour, number of points) of every `<polyline>` but the axes' tick marks (plotters
-    /// draws those as black two-point polylines; no series is black).
-    polylines: Vec<(String, usize)>,
-    /// Fill colour of every `<rect>`.
-    rect_fills: Vec<String>,
-    circles: usize,
-}
-
-fn read(svg: &str) -> Svg {
-    let doc = roxmltree::Document::parse(svg).unwrap_or_else(|e| panic!("not XML: {e}\n{svg}"));
-    assert_eq!(doc.root_element().tag_name().name(), "svg");
-    let of = |name: &str| {
-        doc.descendants()
-            .filter(|n| n.is_element() && n.tag_name().name() == name)
-            .collect::<Vec<_>>()
-    };
-    Svg {
-        texts: of("text")
-            .iter()
-            .map(|n| n.text().unwrap_or("").trim().to_owned())
-            .collect(),
-        polylines: of("polyline")
-            .iter()
-            .filter(|n| n.attribute("stroke") != Some("#000000"))
-            .map(|n| {
-                let points = n.attribute("points").unwrap_or("");
-                (
-                    n.attribute("stroke").unwrap_or("").to_owned(),
-                    points.split_whitespace().count(),
-                )
-            })
-            .collect(),
-        rect_fills: of("rect")
-            .iter()
-            .map(|n| n.attribute("fill").unwrap_or("").to_owned())
-            .collect(),
-        circles: of("circle").len(),
-    }
-}
-
-impl Svg {
-    fn has_text(&self, t: &str) -> bool {
-        self.texts.iter().any(|x| x == t)
-    }
-    fn count_text(&self, t: &str) -> usize {
-        self.texts.iter().filter(|x| *x == t).count()
-    }
-    fn assert_texts(&self, wanted: &[&str]) {
-        for t in wanted {
-            assert!(self.has_text(t), "no text \"{t}\" in {:?}", self.texts);
-        }
-    }
-}
 
 fn hex(i: usize) -> String {
     let c = PALETTE[i];

@@ -2,6 +2,8 @@
 //! real SQLite file in a temporary directory.
 #![allow(dead_code)]
 
+pub mod svg;
+
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
@@ -69,9 +71,15 @@ impl TestServer {
     }
 
     pub async fn get_text(&self, path: &str) -> (u16, String, String) {
+        self.get_path(&format!("/api/v1{path}")).await
+    }
+
+    /// GET of a path from the server's root (`/`, `/api/v1/…` as links carry them): status,
+    /// content type and body.
+    pub async fn get_path(&self, path: &str) -> (u16, String, String) {
         let r = self
             .http
-            .get(format!("{}{path}", self.base))
+            .get(format!("{}{path}", self.root))
             .send()
             .await
             .unwrap();
