@@ -13,11 +13,13 @@
 //! Module direction: `plots` uses `sim` and `study`, never the reverse; the API calls it.
 
 mod chart;
+mod field;
 mod rig;
 mod simulation;
 mod study;
 
 pub use chart::{MAX_LINE_POINTS, PALETTE};
+pub use field::{field_map, field_plot, speed_tradeoff};
 pub use rig::wheel_curves;
 pub use simulation::{compare, losses, simulation_plot};
 pub use study::{box_plot, study_plot, success_matrix};
@@ -31,6 +33,9 @@ pub enum PlotSource {
     Study,
     /// A wheel-rig sweep (`wheel-curve`): drawn from its [`crate::sim::rig::WheelCurve`].
     WheelCurve,
+    /// A field plan (`field-plan`): drawn from its [`crate::field::FieldPlan`] and the
+    /// validated request.
+    FieldPlan,
 }
 
 impl PlotSource {
@@ -40,6 +45,7 @@ impl PlotSource {
             PlotSource::Simulation => "simulation",
             PlotSource::Study => "study",
             PlotSource::WheelCurve => "wheel curve",
+            PlotSource::FieldPlan => "field plan",
         }
     }
 }
@@ -100,6 +106,10 @@ plot_names! {
     BoxPlot = "box_plot", Study, "Energy consumption per robot and soil";
     /// Longitudinal force, torque and sinkage against slip (Fig. 5).
     WheelCurve = "wheel_curve", WheelCurve, "Wheel rig";
+    /// The legs of every robot over the field, coloured by state of charge; depot and charges.
+    FieldMap = "field_map", FieldPlan, "Field plan map";
+    /// Total energy and finishing time against the working speed (`speed_kmh: "auto"`).
+    SpeedTradeoff = "speed_tradeoff", FieldPlan, "Speed trade-off";
 }
 
 impl PlotName {
@@ -185,6 +195,11 @@ pub enum Subject {
     Study(Box<crate::study::report::StudyReport>),
     /// A wheel-rig sweep with its label (the soil).
     WheelCurve(String, Box<crate::sim::rig::WheelCurve>),
+    /// A field plan with its validated request (the field in local metres).
+    FieldPlan(
+        Box<crate::field::ValidFieldPlan>,
+        Box<crate::field::FieldPlan>,
+    ),
 }
 
 impl Subject {
@@ -193,6 +208,7 @@ impl Subject {
             Subject::Simulation(_) => PlotSource::Simulation,
             Subject::Study(_) => PlotSource::Study,
             Subject::WheelCurve(..) => PlotSource::WheelCurve,
+            Subject::FieldPlan(..) => PlotSource::FieldPlan,
         }
     }
 }
@@ -208,6 +224,9 @@ pub fn draw(name: PlotName, subject: &Subject) -> Result<String, PlotError> {
         Subject::WheelCurve(label, c) if name.source() == PlotSource::WheelCurve => {
             wheel_curves(&[(label.as_str(), c)])
         }
+        Subject::FieldPlan(valid, plan) if name.source() == PlotSource::FieldPlan => {
+            field_plot(name, valid, plan)
+        }
         _ => Err(PlotError::WrongSource {
             plot: name,
             wanted: name.source().word(),
@@ -221,7 +240,7 @@ pub fn draw(name: PlotName, subject: &Subject) -> Result<String, PlotError> {
 pub struct PlotInfo {
     pub name: &'static str,
     pub title: &'static str,
-    /// `simulation`, `study` or `wheel_curve`: the kind of job it is drawn from.
+    /// `simulation`, `study`, `wheel_curve` or `field_plan`: the kind of job it is drawn from.
     pub source: &'static str,
 }
 
@@ -245,6 +264,7 @@ pub fn catalog() -> PlotCatalog {
                     PlotSource::Simulation => "simulation",
                     PlotSource::Study => "study",
                     PlotSource::WheelCurve => "wheel_curve",
+                    PlotSource::FieldPlan => "field_plan",
                 },
             })
             .collect(),
