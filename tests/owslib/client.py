@@ -21,7 +21,7 @@ for c in ("core", "ogc-process-description", "json", "job-list", "dismiss"):
     assert prefix + c in conf, (c, conf)
 
 ids = [p["id"] for p in api.processes()]
-assert ids == ["simulate", "study", "wheel-curve"], ids
+assert ids == ["simulate", "study", "wheel-curve", "field-plan"], ids
 
 described = api.process("simulate")
 assert described["id"] == "simulate"
