@@ -12,6 +12,7 @@ use tilth::sim::SimError;
 use tilth::sim::calibrate::{Calibration, Effort};
 use tilth::sim::outcome::{Failure, FailureReason, Losses, MainCycle};
 use tilth::sim::request::{Provenance, SimulateRequest, SimulationResult};
+use tilth::sim::scenario::ImplementMode;
 use tilth::sim::spec::PartSpec;
 use tilth::sim::validate::Code;
 use tilth::sim::{Flow, Outcome};
@@ -51,11 +52,11 @@ impl Simulator for Stub {
             panic!("the planner patches the cycle")
         };
         let (speed, distance) = (cycle.speed_kmh.unwrap(), cycle.distance_m.unwrap());
-        let set_depth = match &r.scenario.implement {
-            Some(PartSpec::Patch(p)) => p.set_depth_m.unwrap_or(0.074),
-            _ => 0.074,
+        let raised = match &r.scenario.implement {
+            Some(PartSpec::Patch(p)) => p.mode == Some(ImplementMode::Raised),
+            _ => false,
         };
-        let working = r.target_depth_m.is_some() || set_depth > 0.0;
+        let working = !raised;
         let wh_per_km = if working {
             self.working_wh_per_km + self.per_kmh * speed
         } else {
@@ -705,7 +706,7 @@ fn real_simulations_cost_a_small_field() {
         "{c:?}"
     );
     assert!(c.turning.energy_wh_per_m > 0.0 && c.transport.energy_wh_per_m > 0.0);
-    // Raised: the set depth is 0.
+    // Raised: the set depth is 0 (and unused).
     assert_eq!(c.turning.set_depth_m, 0.0);
     assert!(c.working.set_depth_m > 0.0);
     // s per m ≈ 1 / speed.

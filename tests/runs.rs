@@ -287,3 +287,53 @@ fn resuming_a_settled_state_changes_nothing() {
         );
     }
 }
+
+/// The implement in transport (`mode: "raised"`): no tine forces, so no tine work and a tine
+/// depth of 0, and the energy balance still closes. Two independent checks of the number:
+/// pulling the tines costs at least their own work (so the working run uses at least its
+/// tine Wh/km more), and raising them is the limit of ever narrower tines (Söhne's forces scale
+/// with the tine width: 1 µm tines are 20 000 times weaker than the harrow's 2 cm ones).
+#[test]
+fn a_raised_implement_has_no_tine_forces_and_is_the_limit_of_vanishing_tines() {
+    let with = |implement: serde_json::Value| {
+        let s = spec::resolve(&json!({
+            "robot": "rwd2", "soil": "sandy_loam", "implement": implement,
+            "cycle": {"speed_kmh": 6, "distance_m": 30},
+        }))
+        .unwrap();
+        let o = simulate(&s, &mut Unobserved).unwrap();
+        assert!(o.success, "{implement}: {:?}", o.failure);
+        o
+    };
+    let working = with(json!({"set_depth_m": 0.074}));
+    let raised = with(json!({"set_depth_m": 0.074, "mode": "raised"}));
+    let narrow = with(json!({"set_depth_m": 0.074, "tine_width_m": 1e-6}));
+    let (w, r, n) = (
+        working.main_cycle.unwrap(),
+        raised.main_cycle.unwrap(),
+        narrow.main_cycle.unwrap(),
+    );
+    assert_eq!(r.losses.tines_wh, 0.0);
+    let cs = raised.constant_speed.as_ref().unwrap();
+    assert_eq!((cs.tine_depth_m, cs.tine_draft_force_n), (0.0, 0.0));
+    assert!(
+        cs.tine_rows.iter().all(|t| t.depth_m == 0.0),
+        "{:?}",
+        cs.tine_rows
+    );
+    assert!(
+        r.energy_balance_residual.abs() < 1e-3,
+        "{}",
+        r.energy_balance_residual
+    );
+    assert!(w.losses.tines_wh > 0.0);
+    let saved = w.energy_consumption_wh_per_km - r.energy_consumption_wh_per_km;
+    assert!(
+        saved >= w.losses_per_km.tines_wh_per_km,
+        "raising saves {saved} Wh/km, the tines' own work is {} Wh/km",
+        w.losses_per_km.tines_wh_per_km
+    );
+    let gap = (n.energy_consumption_wh_per_km - r.energy_consumption_wh_per_km).abs()
+        / r.energy_consumption_wh_per_km;
+    assert!(gap < 5e-4, "1 µm tines vs raised: {gap:e}");
+}

@@ -284,6 +284,22 @@ fn physically_meaningless_inputs_are_rejected() {
     assert_eq!(e.errors[0].code, Code::Inconsistent);
     let e = request_errors(json!({"scenario": base, "target_depth_m": -0.05}));
     assert_eq!(e.errors[0].code, Code::OutOfRange);
+    // A raised implement works no depth.
+    let mut raised = base.clone();
+    raised["implement"]["mode"] = json!("raised");
+    let e = request_errors(json!({"scenario": raised, "target_depth_m": 0.1}));
+    assert_eq!(
+        (e.errors[0].pointer.as_str(), e.errors[0].code),
+        ("/target_depth_m", Code::Inconsistent)
+    );
+    assert!(
+        e.errors[0].reason.contains("raised"),
+        "{}",
+        e.errors[0].reason
+    );
+    raised["implement"]["mode"] = json!("lifted");
+    let e = request_errors(json!({"scenario": raised}));
+    assert_eq!(e.errors[0].pointer, "/scenario/implement/mode");
     // A gain the controller cannot use.
     let e = request_errors(json!({"scenario": base, "p_gain": -1}));
     assert_eq!(e.errors[0].pointer, "/p_gain");

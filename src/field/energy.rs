@@ -8,12 +8,10 @@
 //! stop and restart (the acceleration and deceleration less the same distance at speed),
 //! `T_stop` its time. A leg of length `L` is then costed `E_stop + e·L` and `T_stop + L/v`.
 //!
-//! Transport (turns, depot trips, transfers) has the implement **raised**. The core has no such
-//! mode, so it is approximated with what it can run: the same harrow at `set_depth_m` = 0 with
-//! its tines narrowed to [`RAISED_TINE_WIDTH_M`] (Söhne's forces scale with the tine width, so
-//! they vanish), the harrow rolling on its wheels and carrying its own weight. A turn is
-//! simulated as straight travel of the same length at the turning speed: the 2-D model has no
-//! lateral dynamics (no cornering resistance, no steering losses).
+//! Transport (turns, depot trips, transfers) has the implement **raised**: the core's implement
+//! mode `raised` (no tine forces, the harrow rolling on its wheels and carrying its own
+//! weight). A turn is simulated as straight travel of the same length at the turning speed:
+//! the 2-D model has no lateral dynamics (no cornering resistance, no steering losses).
 
 use std::collections::HashMap;
 
@@ -21,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::sim::request::{self, GainChoice, OutputOptions, SimulateRequest, SimulationResult};
-use crate::sim::scenario::{CyclePatch, ImplementPatch};
+use crate::sim::scenario::{CyclePatch, ImplementMode, ImplementPatch};
 use crate::sim::spec::{PartSpec, ScenarioSpec};
 use crate::sim::{SimError, Unobserved};
 
@@ -29,9 +27,6 @@ use crate::sim::{SimError, Unobserved};
 pub const SHORT_M: f64 = 20.0;
 /// Main-cycle distance of the long cycle of each pair [m].
 pub const LONG_M: f64 = 60.0;
-/// Tine width of the "raised" implement [m] (1 µm: the tine forces are 20 000 times smaller
-/// than with the paper harrow's 2 cm tines).
-pub const RAISED_TINE_WIDTH_M: f64 = 1e-6;
 
 /// Runs simulations for the planner. The CLI uses [`Execute`] (the core directly); a job
 /// service can route the requests through its cache of `simulate` jobs.
@@ -193,8 +188,9 @@ pub fn working_request(
 pub fn transport_request(spec: &ScenarioSpec, speed_kmh: f64) -> SimulateRequest {
     let mut s = with_cycle(spec, speed_kmh, LONG_M);
     let mut implement = implement_patch(&s);
+    implement.mode = Some(ImplementMode::Raised);
+    // Unused with the tines raised; 0 so that the plan's costs say no depth.
     implement.set_depth_m = Some(0.0);
-    implement.tine_width_m = Some(RAISED_TINE_WIDTH_M);
     s.implement = Some(PartSpec::Patch(implement));
     SimulateRequest {
         scenario: s,

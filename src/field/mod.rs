@@ -34,7 +34,7 @@ use route::{Link, Work, WorkKind};
 /// What the plan approximates, as it says in its output.
 pub const APPROXIMATIONS: &[&str] = &[
     "A metre of work, turn or trip costs the constant-speed energy of a simulated cycle; each leg adds one stop and restart, both from a pair of 20 m and 60 m cycles (energy and time linear in distance).",
-    "The implement is raised for turns and trips by running the harrow with set_depth_m = 0 and tines 1 µm wide (the core has no transport mode): no tine forces, the harrow rolling on its wheels.",
+    "The implement is raised for turns and trips (the core's implement mode \"raised\"): no tine forces, the harrow rolling on its wheels.",
     "A turn is simulated as straight travel of the same length at the turning speed: the 2-D model has no lateral dynamics; turn lengths are Dubins-style (U-turn or Ω-turn plus the stagger of the row ends).",
     "Depot trips and transfers to the headland passes are straight lines over the field (obstacles are not avoided).",
     "The state of charge falls by the battery energy over the pack energy (capacity × nominal voltage); charging puts that energy back at the charger power, with no losses or taper.",

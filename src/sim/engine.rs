@@ -337,7 +337,9 @@ pub fn discrete_step(
     let mut tine_tip_z = [0.0; MAX_TINE_ROWS];
     let (mut rows_fx, mut rows_fz, mut rows_moment) = (0.0, 0.0, 0.0);
     let shear = TineShear::new(&m.tine_soil);
-    for i in 0..m.row_count {
+    // A raised implement's tines are out of the soil: no forces, depth 0.
+    let working_rows = if m.tines_raised { 0 } else { m.row_count };
+    for i in 0..working_rows {
         let p = &rows[i];
         let g = &m.rows[i];
         let ground = terrain.tine.mean_at_tip(p.tip.x)?;

@@ -8,7 +8,7 @@ use super::kinematics::Vec2;
 use super::motor_loss::{self, MotorRating};
 use super::nmc_pack;
 use super::powertrain::{AxleDrive, MotorModel};
-use super::scenario::{Drive, Motor, PitchMomentArms, SecondPass, Soil, TineAngle};
+use super::scenario::{Drive, ImplementMode, Motor, PitchMomentArms, SecondPass, Soil, TineAngle};
 use super::table::{Table1, Table2};
 use super::terrain::{Cell, MultipassConstants};
 use super::tine::TineSoil;
@@ -74,6 +74,8 @@ pub struct Model {
     pub tine_width: f64,
     pub tine_length: f64,
     pub tine_damping: f64,
+    /// The implement in transport: no tine forces.
+    pub tines_raised: bool,
     pub working_width: f64,
     // Soil.
     pub soil: ContactSoil,
@@ -293,6 +295,7 @@ impl Model {
             tine_width: imp.tine_width_m,
             tine_length: imp.tine_length_m,
             tine_damping: imp.tine_vertical_damping_n_s_per_m,
+            tines_raised: imp.mode == ImplementMode::Raised,
             working_width: imp.working_width_m,
             soil: contact_soil,
             tire,

@@ -255,6 +255,7 @@ pub fn implement(preset: ImplementPreset) -> Implement {
         tine_angle_deg: 25.0,
         set_depth_m: 0.074,
         tine_vertical_damping_n_s_per_m: 0.0,
+        mode: ImplementMode::Working,
     }
 }
 

@@ -15,7 +15,7 @@ use super::calibrate::{self, Calibration};
 use super::outcome::{ChannelSet, Outcome};
 use super::patch::present;
 use super::run::{Observer, SimError};
-use super::scenario::{P_GAIN, caps};
+use super::scenario::{ImplementMode, P_GAIN, caps};
 use super::spec::ScenarioSpec;
 use super::validate::{Bound, Checker, Code, FieldError, ValidScenario, ValidationErrors};
 
@@ -217,6 +217,14 @@ impl SimulateRequest {
         );
         let depth = match self.target_depth_m {
             None => DepthChoice::Set,
+            Some(_) if scenario.implement.mode == ImplementMode::Raised => {
+                c.fail(
+                    "/target_depth_m",
+                    Code::Inconsistent,
+                    "a raised implement (/scenario/implement/mode \"raised\") works no depth: remove target_depth_m or set the mode to \"working\"",
+                );
+                DepthChoice::Set
+            }
             Some(t) => {
                 if c.range("/target_depth_m", t, TARGET_DEPTH)
                     && t > scenario.implement.tine_length_m

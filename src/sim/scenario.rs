@@ -351,10 +351,24 @@ part! {
             /// height (the robot's and harrow's sinkage add to it in the field).
             set_depth_m: f64,
             tine_vertical_damping_n_s_per_m: f64,
+            /// `working` (the tines in the soil at `set_depth_m`) or `raised` (transport: the
+            /// tines lifted out of the soil, no tine forces, the harrow rolling on its wheels).
+            mode: ImplementMode,
         }
         nested {}
         optional {}
     }
+}
+
+/// Whether the implement works the soil or is carried in transport.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ImplementMode {
+    /// The tines in the soil (MODEL §8.5–8.6).
+    Working,
+    /// The tines lifted clear of the soil: no tine forces and a tine depth of 0; the harrow
+    /// still rolls on its wheels and carries its own weight (turns, depot trips).
+    Raised,
 }
 
 /// One row of tines.
