@@ -8,7 +8,8 @@
 //!   moves to them, and the layout holds at phone width.
 //! - `a_newcomer_runs_a_simulation_through_the_dashboard` runs against the real server (`tilth
 //!   serve` on an ephemeral port with a fresh SQLite file): a short simulation submitted through
-//!   the form until its summary and plots show.
+//!   the form until its summary and plots show; a comparison, a grid study and a field plan
+//!   through their pages; the job page at phone width.
 //!
 //! Screenshots are left in `target/screenshots/`.
 //!
@@ -447,6 +448,53 @@ fn a_newcomer_runs_a_simulation_through_the_dashboard() {
     let paper_free = js(&tab, "document.body.innerText").to_string();
     assert!(paper_free.contains("Trends"), "{paper_free}");
     screenshot(&tab, "05-study-1280.png");
+
+    // A field plan from the form's example: its summary, map and speed trade-off.
+    tab.navigate_to(&format!("{}/#/field", server.root))
+        .unwrap();
+    wait_for(
+        &tab,
+        "document.getElementById('field-request')?.value.includes('boundary')",
+        Duration::from_secs(20),
+        "the field-plan form with its example",
+    );
+    tab.find_element("#field-submit").unwrap().click().unwrap();
+    wait_for(
+        &tab,
+        "location.hash.startsWith('#/jobs/') && location.hash",
+        Duration::from_secs(20),
+        "the field plan's page",
+    );
+    let summary = wait_for(
+        &tab,
+        "document.querySelector('#field-summary-h')?.closest('section').innerText",
+        Duration::from_secs(300),
+        "the field plan to finish",
+    );
+    for word in ["total energy", "charges", "field capacity", "turns"] {
+        assert!(
+            summary.as_str().unwrap().contains(word),
+            "{word} in {summary}"
+        );
+    }
+    for plot in ["field_map", "speed_tradeoff"] {
+        let width = wait_for(
+            &tab,
+            &format!(
+                "(() => {{ const i = [...document.querySelectorAll('figure.plot img')] \
+                   .find(i => i.src.endsWith('/plots/{plot}.svg')); \
+                   return i && i.complete && i.naturalWidth > 0 ? i.naturalWidth : 0; }})()"
+            ),
+            Duration::from_secs(30),
+            plot,
+        );
+        assert!(width.as_f64().unwrap() > 100.0, "{plot}: {width}");
+    }
+    js(
+        &tab,
+        "(document.querySelector('#field-plots-h').scrollIntoView(), true)",
+    );
+    screenshot(&tab, "07-field-plan-1280.png");
 
     // At phone width the job page still reads top to bottom without sideways scrolling.
     let phone_profile = TempDir::new("chromium-profile-phone");
