@@ -122,14 +122,15 @@ fn calibrate_depth(
 }
 
 /// A gain probe: does the run reach 98 % of the target before the deceleration? Resumes the
-/// settled state when it holds for any gain.
+/// settled state when it holds for any gain, and then returns the run paused where it reached
+/// the target, for the full run at this gain to resume.
 fn gain_probe(
     m: &mut Model,
     p_gain: f64,
     settled: Option<&Settled>,
     effort: &mut Effort,
     observer: &mut Tracker,
-) -> Result<Probe, SimError> {
+) -> Result<(Probe, Option<Settled>), SimError> {
     m.p_gain = p_gain;
     observer.begin_probe();
     let stop = EarlyStop {
@@ -140,14 +141,14 @@ fn gain_probe(
     };
     let p = match settled.filter(|s| s.fits(m)) {
         Some(s) => {
-            let p = run::probe_settled(m, s, stop, observer)?;
-            effort.add(p.simulated_time_s - m.cycle.settle_s);
-            p
+            let (p, paused) = run::probe_settled_paused(m, s, stop, observer)?;
+            effort.add(p.simulated_time_s - s.simulated_s(m));
+            (p, paused)
         }
         None => {
             let p = run::probe_model(m, stop, observer)?;
             effort.add(p.simulated_time_s);
-            p
+            (p, None)
         }
     };
     Ok(p)
@@ -159,20 +160,45 @@ fn gain_probe(
 /// shrinks the steady-state speed error), so the same lowest gain is found faster by starting
 /// at `start`, walking the ladder down while the runs succeed or up while they fail, and then
 /// bisecting between the highest failing and the lowest succeeding gain.
+///
+/// Also returns the run of the last succeeding probe paused where it reached the target (that
+/// of the gain found, which is always the last to succeed), when there is one.
 fn search_gain(
     m: &mut Model,
     start: f64,
     settled: Option<&Settled>,
     effort: &mut Effort,
     observer: &mut Tracker,
+) -> Result<(GainSearch, Option<Settled>), SimError> {
+    let mut last_success = None;
+    let search = search_gain_with(
+        m,
+        start,
+        &mut |m: &mut Model, g: f64, effort: &mut Effort| {
+            let (p, paused) = gain_probe(m, g, settled, effort, observer)?;
+            let ok = p.time_to_target_s.is_some();
+            if ok {
+                last_success = paused;
+            }
+            Ok((ok, p.failure_reason))
+        },
+        effort,
+    )?;
+    // The paused run belongs to the gain found only if that gain succeeded last.
+    let paused = last_success.filter(|_| search.succeeded);
+    Ok((search, paused))
+}
+
+/// A gain probe's answer: whether the target was reached, and why not.
+type Verdict = Result<(bool, Option<FailureReason>), SimError>;
+
+/// The search of [`search_gain`], with `reached` running the probes.
+fn search_gain_with(
+    m: &mut Model,
+    start: f64,
+    reached: &mut dyn FnMut(&mut Model, f64, &mut Effort) -> Verdict,
+    effort: &mut Effort,
 ) -> Result<GainSearch, SimError> {
-    let mut reached = |m: &mut Model,
-                       g: f64,
-                       effort: &mut Effort|
-     -> Result<(bool, Option<FailureReason>), SimError> {
-        let p = gain_probe(m, g, settled, effort, observer)?;
-        Ok((p.time_to_target_s.is_some(), p.failure_reason))
-    };
     let start_index = GAIN_LADDER
         .iter()
         .position(|&g| g >= start)
@@ -291,26 +317,28 @@ pub fn calibrate_model(
         if let Some(s) = &settled {
             effort.add(s.simulated_s(&m));
         }
+        let mut paused = None;
         if gain == GainChoice::AUTO {
             let start = gain_result.map_or(DEFAULT_START_GAIN, |g| g.p_gain);
-            let g = search_gain(&mut m, start, settled.as_ref(), &mut effort, observer)?;
+            let (g, p) = search_gain(&mut m, start, settled.as_ref(), &mut effort, observer)?;
             m.p_gain = g.p_gain;
             gain_result = Some(g);
+            paused = p;
         }
         if probing {
             observer.begin_full_run(round, last_round);
         }
-        let o = match settled.as_ref().filter(|s| s.fits(&m)) {
+        // The full run goes on from the probe of its gain if there is one, else from the
+        // settling.
+        let resumed = [paused.as_ref(), settled.as_ref()]
+            .into_iter()
+            .flatten()
+            .find(|s| s.fits(&m));
+        let o = match resumed {
             Some(s) => run::run_settled(&m, s, observer)?,
             None => run::run_model_recording(&m, channels, observer)?,
         };
-        effort.add(
-            o.simulated_time_s
-                - settled
-                    .as_ref()
-                    .filter(|s| s.fits(&m))
-                    .map_or(0.0, |s| s.simulated_s(&m)),
-        );
+        effort.add(o.simulated_time_s - resumed.map_or(0.0, |s| s.simulated_s(&m)));
         let correction = match (depth, &o.constant_speed) {
             (DepthChoice::Target(t), Some(c)) if o.success => Some(t - c.tine_depth_m),
             _ => None,

@@ -601,11 +601,16 @@ fn stage(y: &State, k: &State, dt: f64) -> State {
 
 /// One ode3 (Bogacki–Shampine) step with the held quantities (MODEL §2.3).
 pub fn ode3(m: &Model, t: f64, y: &State, held: &Held) -> State {
+    ode3_from(m, t, y, held, &mut StageHints::default())
+}
+
+/// `ode3`, with the table look-ups starting from `hints` and leaving the segments of the last
+/// stage there: the next step's stages, at nearly the same speeds, mostly find them again.
+pub fn ode3_from(m: &Model, t: f64, y: &State, held: &Held, hints: &mut StageHints) -> State {
     let h = m.h;
-    let mut hints = StageHints::default();
-    let k1 = derivatives_from(m, t, y, held, &mut hints);
-    let k2 = derivatives_from(m, t + 0.5 * h, &stage(y, &k1, 0.5 * h), held, &mut hints);
-    let k3 = derivatives_from(m, t + 0.75 * h, &stage(y, &k2, 0.75 * h), held, &mut hints);
+    let k1 = derivatives_from(m, t, y, held, hints);
+    let k2 = derivatives_from(m, t + 0.5 * h, &stage(y, &k1, 0.5 * h), held, hints);
+    let k3 = derivatives_from(m, t + 0.75 * h, &stage(y, &k2, 0.75 * h), held, hints);
     let mut out = *y;
     for i in 0..ix::LEN {
         out[i] += h * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);

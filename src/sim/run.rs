@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::control::CycleReference;
 use super::energy::{EnergyWindow, kwh_per_ha};
-use super::engine::{self, Discrete, State, StepError, ix};
+use super::engine::{self, Discrete, StageHints, State, StepError, ix};
 use super::model::{MAX_TINE_ROWS, Model};
 use super::outcome::{
     ChannelSet, ConstantSpeed, Failure, FailureReason, MainCycle, Outcome, Recorder,
@@ -337,6 +337,12 @@ struct Runner {
     progress_t: f64,
     /// Whether every command so far was zero, so that the P gain has not acted yet.
     gain_free: bool,
+    /// Table segments of the last derivative stage (they only speed up the look-ups).
+    hints: StageHints,
+    /// An [`EarlyStop`] condition held at the last step: the run stops before the next one. The
+    /// step is completed first, so that the run can also be resumed from there as if it had
+    /// never stopped (see [`Paused`]).
+    stop_before_next: bool,
 }
 
 impl Runner {
@@ -378,6 +384,8 @@ impl Runner {
             progress_x: y[ix::X],
             progress_t: 0.0,
             gain_free: true,
+            hints: StageHints::default(),
+            stop_before_next: false,
         }
     }
 
@@ -454,6 +462,9 @@ impl Runner {
             if pause_at == Some(self.k) {
                 return Ok(None);
             }
+            if self.stop_before_next {
+                return Ok(Some(End::Early));
+            }
             let k = self.k;
             let t = k as f64 * h;
             let y = self.y;
@@ -527,15 +538,12 @@ impl Runner {
             if t >= m.time_limit_s {
                 return Ok(Some(End::TimeLimit));
             }
-            if (stop.at_target && self.time_to_target.is_some())
+            self.stop_before_next = (stop.at_target && self.time_to_target.is_some())
                 || (stop.at_deceleration && self.cycle.main.triggered())
                 || stop
                     .after_constant_s
                     .is_some_and(|s| self.averages.n * h >= s)
-                || self.out_of_reach
-            {
-                return Ok(Some(End::Early));
-            }
+                || self.out_of_reach;
             // A robot that stays at a crawl long into the main cycle is not going.
             if self
                 .cycle
@@ -558,12 +566,28 @@ impl Runner {
                 return Err(SimError::Cancelled);
             }
 
-            let next = engine::ode3(m, t, &y, &d.held);
+            let next = engine::ode3_from(m, t, &y, &d.held, &mut self.hints);
             if next.iter().any(|v| !v.is_finite()) {
                 return Ok(Some(End::NonFinite));
             }
             self.y = next;
             self.k += 1;
+        }
+    }
+
+    /// [`Runner::trace`] without the series, leaving the runner as it is.
+    fn trace_without_series(&self, m: &Model, end: End) -> Trace {
+        Trace {
+            end,
+            y: self.y,
+            t_last: self.k as f64 * m.h,
+            main_start: self.cycle.main_start(&m.cycle),
+            baseline: self.baseline,
+            distance: self.distance,
+            averages: self.averages.clone(),
+            time_to_target: self.time_to_target,
+            peak_speed: self.peak_speed,
+            series: None,
         }
     }
 
@@ -592,7 +616,7 @@ fn run_loop(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<T
 }
 
 /// A run paused at the end of the settling phase (MODEL §2.6), to be resumed any number of
-/// times. While the reference speed is zero the controller commands nothing as long as the robot
+/// times (or, from [`probe_settled_paused`], where a probe reached the target). While the reference speed is zero the controller commands nothing as long as the robot
 /// does not creep forward; then the settled state does not depend on the P gain, and one
 /// settling serves every gain of a search.
 #[derive(Clone)]
@@ -660,6 +684,37 @@ pub fn run_settled(
         m,
         settled.resume(m, EarlyStop::default(), observer)?,
     ))
+}
+
+/// [`probe_settled`], also returning the run paused where the probe stopped when it stopped on
+/// reaching the target (`stop.at_target`): a full run at the same gain resumes that (with
+/// identical numbers, see [`run_settled`]) instead of simulating the stretch again.
+pub fn probe_settled_paused(
+    m: &Model,
+    settled: &Settled,
+    stop: EarlyStop,
+    observer: &mut dyn Observer,
+) -> Result<(Probe, Option<Settled>), SimError> {
+    assert!(
+        settled.fits(m),
+        "a settled state is resumed with the gain it settled with"
+    );
+    let mut r = settled.runner.clone();
+    let end = r
+        .run(m, stop, None, observer)?
+        .expect("runs until a stop condition");
+    let reached = end == End::Early && stop.at_target && r.time_to_target.is_some();
+    let probe = probe_of(m, stop, r.trace_without_series(m, end));
+    let paused = reached.then(|| {
+        // What only the early stop set: a full run goes on from here.
+        r.stop_before_next = false;
+        r.out_of_reach = false;
+        Settled {
+            runner: r,
+            gain: Some(m.p_gain),
+        }
+    });
+    Ok((probe, paused))
 }
 
 /// [`probe_model`] from a settled state.
