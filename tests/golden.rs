@@ -7,21 +7,21 @@ use tilth::sim::request::{self, MODEL_VERSION, SimulateRequest};
 use tilth::sim::{Outcome, Unobserved};
 
 /// The model version the numbers below belong to.
-const PINNED_VERSION: &str = "2026.12.2";
+const PINNED_VERSION: &str = "2026.12.3";
 
 /// (case, Wh/km or, for a failure, its simulated time [s], mean tine depth [m]).
 const PINNED: [(&str, f64, f64); 3] = [
     (
         "rwd2 clayey 0.074 m 8 km/h",
-        634.718190266471,
-        0.10997687977437018,
+        634.7181902664722,
+        0.10997687977437015,
     ),
     (
         "awd sandy 0.114 m 10 km/h trapezoid",
-        644.9746895763658,
+        644.974689576365,
         0.14556578546635895,
     ),
-    ("fwd1 clayey 0.074 m 8 km/h", 80.37, 0.10867784896571218),
+    ("fwd1 clayey 0.074 m 8 km/h", 80.37, 0.1086778489657122),
 ];
 
 fn run(robot: &str, soil: &str, depth: f64, speed: f64, quadrature: &str) -> Outcome {

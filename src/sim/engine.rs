@@ -336,7 +336,7 @@ pub fn discrete_step(
     let mut tine_fz = [0.0; MAX_TINE_ROWS];
     let mut tine_tip_z = [0.0; MAX_TINE_ROWS];
     let (mut rows_fx, mut rows_fz, mut rows_moment) = (0.0, 0.0, 0.0);
-    let shear = TineShear::new(&m.tine_soil);
+    let shear = &m.tine_shear;
     for i in 0..m.row_count {
         let p = &rows[i];
         let g = &m.rows[i];
@@ -346,7 +346,7 @@ pub fn discrete_step(
         if vt > 0.0 {
             let f = row_force(
                 m,
-                &shear,
+                shear,
                 g,
                 -p.tip.z,
                 -(p.tip.z - ground.height_m),
@@ -403,9 +403,10 @@ pub fn discrete_step(
     .ok_or(StepError::Singular)?;
 
     // 9. Ground updates (MODEL §6.2, §6.4): visible to the readers from the next step.
+    let (sin_b, cos_b) = super::fastmath::sin_cos(m.tire.exit_angle_rad);
     let exit = |bottom: Vec2| ExitPoint {
-        x_m: bottom.x + m.radius * m.tire.exit_angle_rad.sin(),
-        z_m: bottom.z + m.radius * (1.0 - m.tire.exit_angle_rad.cos()),
+        x_m: bottom.x + m.radius * sin_b,
+        z_m: bottom.z + m.radius * (1.0 - cos_b),
     };
     let front_exit = exit(front.bottom);
     let second_exit = if m.second_pass_rear {
@@ -466,14 +467,29 @@ pub fn discrete_step(
 /// held commands (MODEL §10.3–10.4).
 #[inline]
 pub fn axle_states(m: &Model, y: &State, cmd: &Commands) -> (AxleState, AxleState) {
-    let front = m.front_drive.state(
+    axle_states_from(m, y, cmd, &mut StageHints::default())
+}
+
+/// `axle_states`, with the table look-ups starting from `hints` (the same values).
+#[inline]
+pub fn axle_states_from(
+    m: &Model,
+    y: &State,
+    cmd: &Commands,
+    hints: &mut StageHints,
+) -> (AxleState, AxleState) {
+    let front = m.front_drive.state_from(
         y[ix::SPIN_FRONT].max(0.0),
         cmd.throttle_front,
         cmd.brake_front,
+        &mut hints.front,
     );
-    let rear = m
-        .rear_drive
-        .state(y[ix::SPIN_REAR].max(0.0), cmd.throttle_rear, cmd.brake_rear);
+    let rear = m.rear_drive.state_from(
+        y[ix::SPIN_REAR].max(0.0),
+        cmd.throttle_rear,
+        cmd.brake_rear,
+        &mut hints.rear,
+    );
     (front, rear)
 }
 

@@ -39,7 +39,7 @@ pub struct Rotation {
 impl Rotation {
     #[inline]
     pub fn new(pitch: f64) -> Self {
-        let (sin, cos) = pitch.sin_cos();
+        let (sin, cos) = super::fastmath::sin_cos(pitch);
         Rotation { sin, cos }
     }
     #[inline]

@@ -10,6 +10,7 @@ pub mod calibrate;
 pub mod control;
 pub mod energy;
 pub mod engine;
+pub mod fastmath;
 pub mod kinematics;
 pub mod model;
 pub mod motor_loss;

@@ -11,7 +11,7 @@ use super::powertrain::{AxleDrive, MotorModel};
 use super::scenario::{Drive, Motor, PitchMomentArms, SecondPass, Soil, TineAngle};
 use super::table::{Table1, Table2};
 use super::terrain::{Cell, MultipassConstants};
-use super::tine::TineSoil;
+use super::tine::{TineShear, TineSoil};
 use super::validate::ValidScenario;
 use super::wheel_soil::{ContactSoil, Rule, TireConstants};
 
@@ -79,6 +79,8 @@ pub struct Model {
     pub soil: ContactSoil,
     pub tire: TireConstants,
     pub tine_soil: TineSoil,
+    /// The shear terms of `tine_soil` (MODEL §8.5), fixed for the run.
+    pub tine_shear: TineShear,
     pub virgin: Cell,
     pub multipass: MultipassConstants,
     pub slip_blend_robot: f64,
@@ -262,6 +264,12 @@ impl Model {
         let grid_points = (cycle_dist / s.numerics.ground_resolution_m).floor() as usize + 1;
 
         let h = s.numerics.time_step_s;
+        let tine_soil = TineSoil {
+            cohesion_pa: soil.cohesion_pa,
+            density_kg_m3: soil.unit_weight_n_per_m3 / G,
+            friction_angle_rad: soil.friction_angle_deg * deg,
+            tine_friction: soil.tine_friction_coefficient,
+        };
         Model {
             drive: r.drive,
             mass: r.mass_kg,
@@ -296,12 +304,8 @@ impl Model {
             working_width: imp.working_width_m,
             soil: contact_soil,
             tire,
-            tine_soil: TineSoil {
-                cohesion_pa: soil.cohesion_pa,
-                density_kg_m3: soil.unit_weight_n_per_m3 / G,
-                friction_angle_rad: soil.friction_angle_deg * deg,
-                tine_friction: soil.tine_friction_coefficient,
-            },
+            tine_soil,
+            tine_shear: TineShear::new(&tine_soil),
             virgin: Cell {
                 height_m: 0.0,
                 unit_weight_n_m3: soil.unit_weight_n_per_m3,

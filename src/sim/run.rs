@@ -114,10 +114,10 @@ struct Averages {
 }
 
 impl Averages {
-    fn add(&mut self, m: &Model, y: &State, d: &Discrete) {
+    fn add(&mut self, m: &Model, y: &State, d: &Discrete, hints: &mut StageHints) {
         let s = &mut self.sum;
         let cmd = &d.held.commands;
-        let (front, rear) = engine::axle_states(m, y, cmd);
+        let (front, rear) = engine::axle_states_from(m, y, cmd, hints);
         for (i, r) in self.rows[..m.row_count].iter_mut().enumerate() {
             r.depth_m -= d.tine_tip_z[i];
             r.draft_force_n -= d.tine_fx[i];
@@ -498,7 +498,7 @@ impl Runner {
                     self.previous_speed = Some(y[ix::VX]);
                     self.constant_started |= d.reference >= v_max;
                     if self.constant_started && !self.cycle.main.triggered() {
-                        self.averages.add(m, &y, &d);
+                        self.averages.add(m, &y, &d, &mut self.hints);
                         if stop.when_out_of_reach && self.time_to_target.is_none() {
                             self.second_sum += y[ix::VX];
                             if (self.averages.n as u64).is_multiple_of(steps_per_second) {

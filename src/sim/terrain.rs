@@ -39,7 +39,7 @@ pub struct GroundGrid {
 /// The soil written at one pass over a point (MODEL §6.2 step 2).
 fn pass_cell(virgin: &Cell, height_m: f64, slip: f64, passes: f64, k: &MultipassConstants) -> Cell {
     // Multipass factor Φ = (1 − e^(−|s|/k1))·k2 (P-35…P-37).
-    let phi = (1.0 - (-slip.abs() / k.k1).exp()) * k.k2;
+    let phi = (1.0 - super::fastmath::exp(-slip.abs() / k.k1)) * k.k2;
     let raise = 1.0 + phi + k.k3 * passes;
     Cell {
         height_m,

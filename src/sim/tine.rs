@@ -78,7 +78,7 @@ impl TineAngles {
     pub fn with_shear(angle: f64, shear: &TineShear, mu: f64) -> Self {
         let delta = angle;
         let (sin_b, cos_b) = (shear.sin_b, shear.cos_b);
-        let (sin_d, cos_d) = delta.sin_cos();
+        let (sin_d, cos_d) = super::fastmath::sin_cos(delta);
         let sin_db = sin_d * cos_b + cos_d * sin_b;
         let cos_db = cos_d * cos_b - sin_d * sin_b;
         let tool_ratio = (cos_d - mu * sin_d) / (sin_d + mu * cos_d);

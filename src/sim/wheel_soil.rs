@@ -7,6 +7,8 @@ use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
+use super::fastmath;
+
 const DEG: f64 = PI / 180.0;
 
 /// The soil a tire presses into. For the rear tire `cohesion_pa`, `unit_weight_n_m3` and
@@ -200,7 +202,7 @@ impl ShearForm {
         let mut theta = a.0 - a.1 * (b.0 - a.0) / (b.1 - a.1);
         let (mut a, mut b) = (a.0, b.0);
         for _ in 0..50 {
-            let (sin_t, cos_t) = theta.sin_cos();
+            let (sin_t, cos_t) = fastmath::sin_cos(theta);
             let value = self.at(theta, sin_t) - level;
             if (value < 0.0) == a_below {
                 a = theta;
@@ -274,8 +276,8 @@ impl Profile {
         let modulus = soil.cohesion_pa * soil.cohesive_modulus
             + b * soil.unit_weight_n_m3 * soil.frictional_modulus;
         let radius_over_b = radius / b;
-        let (sin_e, cos_e) = entry_angle.sin_cos();
-        let sin_m = theta_m.sin();
+        let (sin_e, cos_e) = fastmath::sin_cos(entry_angle);
+        let sin_m = fastmath::sin_cos(theta_m).0;
         // MODEL §4.7: the slip version j⁺ = R·[(ϑ_e − ϑ) − (1 − s)(sin ϑ_e − sin ϑ)] on both sides.
         let slip_form = ShearForm {
             p: radius * (entry_angle - (1.0 - slip) * sin_e),
@@ -324,16 +326,34 @@ impl Profile {
         }
     }
 
-    /// Normal stress σ = K·base^n for base = cos(ϑ or its rear-region image) − cos ϑ_e
-    /// (MODEL §4.5–4.6).
+    /// Normal stresses σ = K·base^n for base = cos(ϑ or its rear-region image) − cos ϑ_e
+    /// (MODEL §4.5–4.6), a block at a time.
     #[inline]
-    fn stress_from_base(&self, base: f64) -> f64 {
-        // Round-off can leave `base` a hair below zero at ϑ_e; the stress there is zero.
-        if base <= 0.0 {
-            0.0
-        } else {
-            self.modulus * (self.n * (self.radius_over_b * base).ln()).exp()
+    fn stresses<const N: usize>(&self, base: &[f64; N]) -> [f64; N] {
+        // Round-off can leave `base` a hair below zero at ϑ_e; the stress there is zero (and
+        // the logarithm is taken of 1 instead).
+        let mut power = [0.0; N];
+        for i in 0..N {
+            power[i] = if base[i] <= 0.0 {
+                1.0
+            } else {
+                self.radius_over_b * base[i]
+            };
         }
+        fastmath::ln_each(&mut power);
+        for v in power.iter_mut() {
+            *v *= self.n;
+        }
+        fastmath::exp_each(&mut power);
+        let mut sigma = [0.0; N];
+        for i in 0..N {
+            sigma[i] = if base[i] <= 0.0 {
+                0.0
+            } else {
+                self.modulus * power[i]
+            };
+        }
+        sigma
     }
 
     /// Shear displacement j(ϑ) (MODEL §4.7); `sin_t` = sin ϑ.
@@ -372,54 +392,105 @@ impl Profile {
         let ratio = (self.theta_m - self.exit_angle) / (self.entry_angle - self.theta_m);
         let inv_k = 1.0 / soil.shear_modulus_m;
         let level = -soil.shear_modulus_m * std::f64::consts::LN_2;
-        for chunk in nodes.chunks(BLOCK / 2) {
-            // Front nodes first, then the rear nodes of the same u.
+        for chunk in nodes.chunks(LANES) {
+            // A short chunk leaves the last lanes at u = 0 and weight 0: harmless to every
+            // function below, and left out of the sums.
             let m = chunk.len();
-            let mut b = Block::new(2 * m);
-            for (i, &(u, w)) in chunk.iter().enumerate() {
-                let (theta, weight) = if singular {
-                    (upper - width * u * u, w * 2.0 * width * u)
-                } else {
-                    (lower + width * u, w * width)
-                };
-                b.theta[i] = theta;
-                b.weight[i] = weight;
-                b.theta[m + i] = self.exit_angle + (self.entry_angle - theta) * ratio;
-                b.weight[m + i] = weight * ratio;
+            let (mut u, mut w) = ([0.0; LANES], [0.0; LANES]);
+            for (i, &(a, b)) in chunk.iter().enumerate() {
+                (u[i], w[i]) = (a, b);
             }
-            for i in 0..b.len {
-                (b.sin[i], b.cos[i]) = b.theta[i].sin_cos();
+            let mut front = Lanes::default();
+            if singular {
+                for i in 0..LANES {
+                    front.theta[i] = upper - width * u[i] * u[i];
+                    front.weight[i] = w[i] * 2.0 * width * u[i];
+                }
+            } else {
+                for i in 0..LANES {
+                    front.theta[i] = lower + width * u[i];
+                    front.weight[i] = w[i] * width;
+                }
             }
-            for i in 0..m {
-                b.sigma[i] = self.stress_from_base(b.cos[i] - self.cos_e);
-                b.sigma[m + i] = b.sigma[i];
+            // The rear nodes are the images of the front ones.
+            let mut rear = Lanes::default();
+            for i in 0..LANES {
+                rear.theta[i] = self.exit_angle + (self.entry_angle - front.theta[i]) * ratio;
+                rear.weight[i] = front.weight[i] * ratio;
             }
+            let mut base = [0.0; LANES];
+            for lanes in [&mut front, &mut rear] {
+                fastmath::sin_cos_each(&lanes.theta, &mut lanes.sin, &mut lanes.cos);
+            }
+            for i in 0..LANES {
+                base[i] = front.cos[i] - self.cos_e;
+            }
+            let sigma = self.stresses(&base);
             // e^(−j/k) on each side. No kink lies inside the panel, so where j is below the
             // clamp level at one node τ = −τ_max at all of them (MODEL §4.8): the exponential
             // is not needed, and 4 (any value above 2) gives exactly that τ.
-            for (side, form) in [(0..m, &self.shear_front), (m..2 * m, &self.shear_rear)] {
-                if form.at(b.theta[side.start], b.sin[side.start]) < level {
-                    b.decay[side].fill(4.0);
+            for (lanes, form) in [
+                (&mut front, &self.shear_front),
+                (&mut rear, &self.shear_rear),
+            ] {
+                if form.at(lanes.theta[0], lanes.sin[0]) < level {
+                    lanes.decay = [4.0; LANES];
                 } else {
-                    for i in side {
-                        b.decay[i] = (-form.at(b.theta[i], b.sin[i]) * inv_k).exp();
+                    for i in 0..LANES {
+                        lanes.decay[i] = -form.at(lanes.theta[i], lanes.sin[i]) * inv_k;
                     }
+                    fastmath::exp_each(&mut lanes.decay);
                 }
             }
-            self.accumulate(&b, sums, soil);
+            for lanes in [&front, &rear] {
+                for i in 0..m {
+                    self.add_node(
+                        sums,
+                        soil,
+                        lanes.weight[i],
+                        sigma[i],
+                        lanes.decay[i],
+                        lanes.sin[i],
+                        lanes.cos[i],
+                    );
+                }
+            }
         }
+    }
+
+    /// Adds one node to the five integrals of MODEL §4.8, with the shear stress
+    /// τ = clamp(τ_max·(1 − e^(−j/k)), −|τ_max|, |τ_max|) and τ_max = c + σ·tan φ.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn add_node(
+        &self,
+        sums: &mut Sums,
+        soil: &ContactSoil,
+        weight: f64,
+        sigma: f64,
+        decay: f64,
+        sin_t: f64,
+        cos_t: f64,
+    ) {
+        let tau_max = soil.cohesion_pa + sigma * self.tan_phi;
+        let tau = (tau_max * (1.0 - decay)).clamp(-tau_max.abs(), tau_max.abs());
+        sums.add(weight, sigma, tau, sin_t, cos_t);
     }
 
     /// Adds the nodes of `block` to the five integrals of MODEL §4.8, with the shear stress
     /// τ = clamp(τ_max·(1 − e^(−j/k)), −|τ_max|, |τ_max|) and τ_max = c + σ·tan φ.
     #[allow(clippy::needless_range_loop)] // parallel arrays read clearest by index
     fn accumulate(&self, block: &Block, sums: &mut Sums, soil: &ContactSoil) {
-        let decay = &block.decay;
         for i in 0..block.len {
-            let sigma = block.sigma[i];
-            let tau_max = soil.cohesion_pa + sigma * self.tan_phi;
-            let tau = (tau_max * (1.0 - decay[i])).clamp(-tau_max.abs(), tau_max.abs());
-            sums.add(block.weight[i], sigma, tau, block.sin[i], block.cos[i]);
+            self.add_node(
+                sums,
+                soil,
+                block.weight[i],
+                block.sigma[i],
+                block.decay[i],
+                block.sin[i],
+                block.cos[i],
+            );
         }
     }
 }
@@ -428,6 +499,19 @@ impl Profile {
 /// each transcendental function then runs over a whole block back to back, and the arithmetic
 /// in plain loops, which is faster than one node at a time.
 const BLOCK: usize = 12;
+
+/// Gauss nodes per side evaluated together (the panel at ϑ_e has six).
+const LANES: usize = BLOCK / 2;
+
+/// The nodes of one side of a Gauss panel: angle ϑ, weight, sin ϑ, cos ϑ and e^(−j/k).
+#[derive(Default)]
+struct Lanes {
+    theta: [f64; LANES],
+    weight: [f64; LANES],
+    sin: [f64; LANES],
+    cos: [f64; LANES],
+    decay: [f64; LANES],
+}
 
 /// One block of quadrature nodes: angle ϑ, sin ϑ, cos ϑ, normal stress σ, e^(−j/k) and weight.
 struct Block {
@@ -636,7 +720,7 @@ pub fn contact_forces_with(
             let n_points =
                 ((points_per_degree * (p.entry_angle - p.exit_angle) / DEG).ceil() as usize).max(2);
             let step = (p.entry_angle - p.exit_angle) / (n_points - 1) as f64;
-            let (sin_b, cos_b) = p.exit_angle.sin_cos();
+            let (sin_b, cos_b) = fastmath::sin_cos(p.exit_angle);
             let mut point = Rotor::new(sin_b, cos_b, step);
             // MODEL §4.6: the rear region maps [ϑ_b, ϑ_m] linearly onto [ϑ_e, ϑ_m], so the
             // images of the equally spaced points are equally spaced too, from ϑ_e downwards.
@@ -665,12 +749,11 @@ pub fn contact_forces_with(
                     image.advance();
                 }
                 let inv_k = 1.0 / soil.shear_modulus_m;
+                b.sigma = p.stresses(&base);
                 for i in 0..b.len {
-                    b.sigma[i] = p.stress_from_base(base[i]);
+                    b.decay[i] = -p.shear_displacement(b.theta[i], b.sin[i]) * inv_k;
                 }
-                for i in 0..b.len {
-                    b.decay[i] = (-p.shear_displacement(b.theta[i], b.sin[i]) * inv_k).exp();
-                }
+                fastmath::exp_each(&mut b.decay);
                 p.accumulate(&b, &mut sums, soil);
             }
         }
@@ -687,7 +770,7 @@ pub fn contact_forces_with(
                         .crossings(level, (p.theta_m, p.sin_m), (p.entry_angle, p.sin_e));
                 let (rear, n_rear) = p.shear_rear.crossings(
                     level,
-                    (p.exit_angle, p.exit_angle.sin()),
+                    (p.exit_angle, fastmath::sin_cos(p.exit_angle).0),
                     (p.theta_m, p.sin_m),
                 );
                 for &theta in &front[..n_front] {
@@ -726,7 +809,7 @@ pub fn contact_forces_with(
     // and cos ψ follow from r itself, r/√(1 + r²) and 1/√(1 + r²), and ψ = arctan r is computed
     // only if `angles` asks for it.
     let slow = 0.3 / 3.6;
-    let exit_sin_cos = || p.exit_angle.sin_cos();
+    let exit_sin_cos = || fastmath::sin_cos(p.exit_angle);
     let application_angle = |ratio: f64| -> (f64, (f64, f64)) {
         if speed < slow {
             let angle = ratio.atan();
