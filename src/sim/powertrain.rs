@@ -76,11 +76,17 @@ impl AxleDrive {
             };
             let torque = max_torque * (throttle + regen);
             let power = speed * torque;
-            // Guard the efficiency against extrapolation far beyond the map (MODEL §10.2).
-            let eta = motor
-                .efficiency
-                .eval_from(speed.abs(), torque.abs(), &mut hint.efficiency)
-                .clamp(0.01, 1.0);
+            // Guard the efficiency against extrapolation far beyond the map (MODEL §10.2). At
+            // zero torque (no throttle and no regeneration) every power below is zero whatever
+            // η is: the map is not needed.
+            let eta = if torque == 0.0 {
+                1.0
+            } else {
+                motor
+                    .efficiency
+                    .eval_from(speed.abs(), torque.abs(), &mut hint.efficiency)
+                    .clamp(0.01, 1.0)
+            };
             let (electrical, gear) = if power >= 0.0 {
                 (power / eta, self.gear_efficiency * self.ratio * torque)
             } else {

@@ -61,7 +61,7 @@ impl Breaks {
 
     /// The segment and position of `locate`, trying the segment `hint` first (one used for a nearby x) and leaving the
     /// segment found in it: the same segment as the search finds.
-    #[inline]
+    #[inline(always)]
     fn locate_from(&self, x: f64, hint: &mut usize) -> (usize, f64) {
         let last = self.x.len() - 2;
         let h = *hint;

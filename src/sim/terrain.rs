@@ -29,9 +29,15 @@ pub struct OffGrid {
 }
 
 /// One ground grid with the index written last.
+/// The grid holds the points up to the last one written; those beyond are still
+/// the virgin soil and take no memory, so that a run (and each copy of one, see
+/// `run::Settled`) holds only the ground it has passed.
 #[derive(Debug, Clone)]
 pub struct GroundGrid {
     cells: Vec<Cell>,
+    /// The number of points.
+    points: usize,
+    virgin: Cell,
     resolution_m: f64,
     last_written: usize,
 }
@@ -63,31 +69,48 @@ impl GroundGrid {
     /// A flat, uniform grid of `points` points; `initial_index` plays the reference's `index_init`.
     pub fn new(points: usize, resolution_m: f64, virgin: Cell, initial_index: usize) -> Self {
         GroundGrid {
-            cells: vec![virgin; points],
+            cells: Vec::new(),
+            points,
+            virgin,
             resolution_m,
             last_written: initial_index,
         }
     }
 
     pub fn len(&self) -> usize {
-        self.cells.len()
+        self.points
     }
 
     pub fn is_empty(&self) -> bool {
-        self.cells.is_empty()
+        self.points == 0
+    }
+
+    /// Point `j` (< `len()`).
+    #[inline]
+    fn at(&self, j: usize) -> Cell {
+        self.cells.get(j).copied().unwrap_or(self.virgin)
+    }
+
+    /// Point `j` (< `len()`) to write, the virgin points up to it stored first.
+    #[inline]
+    fn at_mut(&mut self, j: usize) -> &mut Cell {
+        if j >= self.cells.len() {
+            self.cells.resize(j + 1, self.virgin);
+        }
+        &mut self.cells[j]
     }
 
     fn off_grid(&self, x_m: f64) -> OffGrid {
         OffGrid {
             x_m,
-            length_m: (self.cells.len() - 1) as f64 * self.resolution_m,
+            length_m: (self.points - 1) as f64 * self.resolution_m,
         }
     }
 
     /// Grid index of x with MATLAB rounding (half away from zero), checked against the bounds.
     fn index_round(&self, x_m: f64) -> Result<usize, OffGrid> {
         let j = (x_m / self.resolution_m).round();
-        if !(j >= 0.0 && (j as usize) < self.cells.len()) {
+        if !(j >= 0.0 && (j as usize) < self.points) {
             return Err(self.off_grid(x_m));
         }
         Ok(j as usize)
@@ -98,13 +121,13 @@ impl GroundGrid {
     pub fn write_pass(&mut self, exit_x_m: f64, cell: Cell) -> Result<(usize, usize), OffGrid> {
         let j = self.index_round(exit_x_m)?;
         let prev = self.last_written;
-        self.cells[j] = cell;
+        *self.at_mut(j) = cell;
         let mut lo = j;
         if j > prev + 1 {
             let gap = j - prev - 1;
-            let (a, b) = (self.cells[prev], self.cells[j]);
+            let a = self.at(prev);
             for i in 1..=gap {
-                self.cells[prev + i] = lerp(&a, &b, i as f64 / (gap + 1) as f64);
+                self.cells[prev + i] = lerp(&a, &cell, i as f64 / (gap + 1) as f64);
             }
             lo = prev + 1;
         }
@@ -123,22 +146,27 @@ impl GroundGrid {
     pub fn mean_at_tip(&self, x_m: f64) -> Result<Cell, OffGrid> {
         let u = (x_m / self.resolution_m).max(0.0);
         let (lo, hi) = (u.floor() as usize, u.ceil() as usize);
-        if !x_m.is_finite() || hi >= self.cells.len() {
+        if !x_m.is_finite() || hi >= self.points {
             return Err(self.off_grid(x_m));
         }
         Ok(self.mean(lo, hi))
     }
 
     fn mean(&self, lo: usize, hi: usize) -> Cell {
-        let cells = &self.cells[lo..=hi];
-        let n = cells.len() as f64;
+        let n = (hi + 1 - lo) as f64;
+        let stored = &self.cells[lo.min(self.cells.len())..(hi + 1).min(self.cells.len())];
+        let beyond = (hi + 1 - lo) - stored.len();
         let mut sum = Cell {
             height_m: 0.0,
             unit_weight_n_m3: 0.0,
             cohesion_pa: 0.0,
             shear_modulus_m: 0.0,
         };
-        for c in cells {
+        // The stored points, then the virgin ones after them: the same sum, in the same order.
+        for c in stored
+            .iter()
+            .chain(std::iter::repeat_n(&self.virgin, beyond))
+        {
             sum.height_m += c.height_m;
             sum.unit_weight_n_m3 += c.unit_weight_n_m3;
             sum.cohesion_pa += c.cohesion_pa;
@@ -152,8 +180,9 @@ impl GroundGrid {
         }
     }
 
-    pub fn cell(&self, j: usize) -> &Cell {
-        &self.cells[j]
+    pub fn cell(&self, j: usize) -> Cell {
+        assert!(j < self.points, "point {j} of {}", self.points);
+        self.at(j)
     }
 }
 
@@ -211,7 +240,7 @@ impl Terrain {
         let (lo, hi) = self.rear.write_pass(front_exit.x_m, first)?;
         // §6.4 step 1: the tine grid takes the rear grid's fresh points.
         for j in lo..=hi {
-            self.tine.cells[j] = self.rear.cells[j];
+            *self.tine.at_mut(j) = self.rear.cells[j];
         }
         let second = pass_cell(
             &self.virgin,
