@@ -163,14 +163,17 @@ impl GroundGrid {
             shear_modulus_m: 0.0,
         };
         // The stored points, then the virgin ones after them: the same sum, in the same order.
-        for c in stored
-            .iter()
-            .chain(std::iter::repeat_n(&self.virgin, beyond))
-        {
+        let mut add = |c: &Cell| {
             sum.height_m += c.height_m;
             sum.unit_weight_n_m3 += c.unit_weight_n_m3;
             sum.cohesion_pa += c.cohesion_pa;
             sum.shear_modulus_m += c.shear_modulus_m;
+        };
+        for c in stored {
+            add(c);
+        }
+        for _ in 0..beyond {
+            add(&self.virgin);
         }
         Cell {
             height_m: sum.height_m / n,
