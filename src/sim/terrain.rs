@@ -95,6 +95,11 @@ impl GroundGrid {
     #[inline]
     fn at_mut(&mut self, j: usize) -> &mut Cell {
         if j >= self.cells.len() {
+            // Room doubles as the run goes on, but never beyond the whole grid.
+            if j >= self.cells.capacity() {
+                let room = (2 * (j + 1)).max(64).min(self.points).max(j + 1);
+                self.cells.reserve_exact(room - self.cells.len());
+            }
             self.cells.resize(j + 1, self.virgin);
         }
         &mut self.cells[j]
