@@ -495,9 +495,9 @@ impl Profile {
     }
 }
 
-/// Quadrature nodes are evaluated in blocks of up to this many (the 2 × 6 Gauss nodes make one):
-/// each transcendental function then runs over a whole block back to back, and the arithmetic
-/// in plain loops, which is faster than one node at a time.
+/// Trapezoid points are evaluated in blocks of up to this many (and Gauss nodes in [`Lanes`] of
+/// half as many per side): each transcendental function then runs over a whole block back to
+/// back, and the arithmetic in plain loops, which is faster than one node at a time.
 const BLOCK: usize = 12;
 
 /// Gauss nodes per side evaluated together (the panel at ϑ_e has six).
