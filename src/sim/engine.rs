@@ -336,7 +336,7 @@ pub fn discrete_step(
     let mut tine_fz = [0.0; MAX_TINE_ROWS];
     let mut tine_tip_z = [0.0; MAX_TINE_ROWS];
     let (mut rows_fx, mut rows_fz, mut rows_moment) = (0.0, 0.0, 0.0);
-    let shear = TineShear::new(&m.tine_soil);
+    let shear = &m.tine_shear;
     // A raised implement's tines are out of the soil: no forces, depth 0.
     let working_rows = if m.tines_raised { 0 } else { m.row_count };
     for i in 0..working_rows {
@@ -348,7 +348,7 @@ pub fn discrete_step(
         if vt > 0.0 {
             let f = row_force(
                 m,
-                &shear,
+                shear,
                 g,
                 -p.tip.z,
                 -(p.tip.z - ground.height_m),
@@ -405,9 +405,10 @@ pub fn discrete_step(
     .ok_or(StepError::Singular)?;
 
     // 9. Ground updates (MODEL §6.2, §6.4): visible to the readers from the next step.
+    let (sin_b, cos_b) = super::fastmath::sin_cos(m.tire.exit_angle_rad);
     let exit = |bottom: Vec2| ExitPoint {
-        x_m: bottom.x + m.radius * m.tire.exit_angle_rad.sin(),
-        z_m: bottom.z + m.radius * (1.0 - m.tire.exit_angle_rad.cos()),
+        x_m: bottom.x + m.radius * sin_b,
+        z_m: bottom.z + m.radius * (1.0 - cos_b),
     };
     let front_exit = exit(front.bottom);
     let second_exit = if m.second_pass_rear {
@@ -468,14 +469,29 @@ pub fn discrete_step(
 /// held commands (MODEL §10.3–10.4).
 #[inline]
 pub fn axle_states(m: &Model, y: &State, cmd: &Commands) -> (AxleState, AxleState) {
-    let front = m.front_drive.state(
+    axle_states_from(m, y, cmd, &mut StageHints::default())
+}
+
+/// `axle_states`, with the table look-ups starting from `hints` (the same values).
+#[inline]
+pub fn axle_states_from(
+    m: &Model,
+    y: &State,
+    cmd: &Commands,
+    hints: &mut StageHints,
+) -> (AxleState, AxleState) {
+    let front = m.front_drive.state_from(
         y[ix::SPIN_FRONT].max(0.0),
         cmd.throttle_front,
         cmd.brake_front,
+        &mut hints.front,
     );
-    let rear = m
-        .rear_drive
-        .state(y[ix::SPIN_REAR].max(0.0), cmd.throttle_rear, cmd.brake_rear);
+    let rear = m.rear_drive.state_from(
+        y[ix::SPIN_REAR].max(0.0),
+        cmd.throttle_rear,
+        cmd.brake_rear,
+        &mut hints.rear,
+    );
     (front, rear)
 }
 
@@ -603,11 +619,16 @@ fn stage(y: &State, k: &State, dt: f64) -> State {
 
 /// One ode3 (Bogacki–Shampine) step with the held quantities (MODEL §2.3).
 pub fn ode3(m: &Model, t: f64, y: &State, held: &Held) -> State {
+    ode3_from(m, t, y, held, &mut StageHints::default())
+}
+
+/// `ode3`, with the table look-ups starting from `hints` and leaving the segments of the last
+/// stage there: the next step's stages, at nearly the same speeds, mostly find them again.
+pub fn ode3_from(m: &Model, t: f64, y: &State, held: &Held, hints: &mut StageHints) -> State {
     let h = m.h;
-    let mut hints = StageHints::default();
-    let k1 = derivatives_from(m, t, y, held, &mut hints);
-    let k2 = derivatives_from(m, t + 0.5 * h, &stage(y, &k1, 0.5 * h), held, &mut hints);
-    let k3 = derivatives_from(m, t + 0.75 * h, &stage(y, &k2, 0.75 * h), held, &mut hints);
+    let k1 = derivatives_from(m, t, y, held, hints);
+    let k2 = derivatives_from(m, t + 0.5 * h, &stage(y, &k1, 0.5 * h), held, hints);
+    let k3 = derivatives_from(m, t + 0.75 * h, &stage(y, &k2, 0.75 * h), held, hints);
     let mut out = *y;
     for i in 0..ix::LEN {
         out[i] += h * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
