@@ -611,20 +611,29 @@ impl Service {
         }
     }
 
-    /// Runs a claimed leaf job on the simulation pool; heartbeats while it runs.
-    async fn run_leaf(self: Arc<Self>, row: JobRow) {
+    /// A claimed job's process and control, registered as running and its subscriber told;
+    /// `None` (the job failed) when this server does not offer the process.
+    async fn begin(&self, row: &JobRow) -> Option<(Arc<dyn Process>, Arc<Control>)> {
         let Some(process) = self.process(&row.process_id).cloned() else {
             self.finish_failed(
-                &row,
+                row,
                 "no_such_process",
                 "this server does not offer the process",
                 500,
             )
             .await;
-            return;
+            return None;
         };
         let control = self.register(&row.id);
-        self.callback(&row, Hook::InProgress).await;
+        self.callback(row, Hook::InProgress).await;
+        Some((process, control))
+    }
+
+    /// Runs a claimed leaf job on the simulation pool; heartbeats while it runs.
+    async fn run_leaf(self: Arc<Self>, row: JobRow) {
+        let Some((process, control)) = self.begin(&row).await else {
+            return;
+        };
         let (tx, mut rx) = oneshot::channel::<LeafResult>();
         let inputs = row.inputs.clone();
         let ctx_control = control.clone();
@@ -751,18 +760,9 @@ impl Service {
     /// Coordinates a study: makes sure every case has a job (deduplicated, so a resumed study
     /// creates only its missing cases), follows them, and combines their results.
     async fn run_composite(self: Arc<Self>, row: JobRow) {
-        let Some(process) = self.process(&row.process_id).cloned() else {
-            self.finish_failed(
-                &row,
-                "no_such_process",
-                "this server does not offer the process",
-                500,
-            )
-            .await;
+        let Some((process, control)) = self.begin(&row).await else {
             return;
         };
-        let control = self.register(&row.id);
-        self.callback(&row, Hook::InProgress).await;
         let outcome = self.coordinate(&row, &process, &control).await;
         self.unregister(&row.id);
         match outcome {

@@ -441,13 +441,7 @@ pub fn speed_tradeoff(plan: &FieldPlan) -> Result<String, PlotError> {
                 .label("infeasible")
                 .legend(move |(x, y)| Cross::new((x + 9, y), 5, bad.stroke_width(2)));
             }
-            ch.configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font((FONT, 13).into_font().color(&INK))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(180, 180, 180))
-                .draw()
-                .map_err(draw_error)?;
+            chart::legend(&mut ch, SeriesLabelPosition::UpperRight)?;
         }
         Ok(())
     })

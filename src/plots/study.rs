@@ -310,14 +310,7 @@ pub fn box_plot(report: &StudyReport) -> Result<String, PlotError> {
                 .label(soil_label(soil))
                 .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 18, y + 5)], c.filled()));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font((FONT, 13).into_font().color(&INK))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .draw()
-            .map_err(draw_error)?;
+        chart::legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         Ok(())
     })
 }
