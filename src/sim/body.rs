@@ -160,32 +160,26 @@ impl HitchSystem {
     }
 }
 
-/// Gaussian elimination with partial pivoting; `None` at a zero pivot.
-fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
-    for col in 0..3 {
-        let pivot = (col..3)
-            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
-            .unwrap_or(col);
-        a.swap(col, pivot);
-        b.swap(col, pivot);
-        if a[col][col] == 0.0 {
-            return None;
-        }
-        let pivot_row = a[col];
-        for row in col + 1..3 {
-            let f = a[row][col] / pivot_row[col];
-            for (v, p) in a[row][col..].iter_mut().zip(&pivot_row[col..]) {
-                *v -= f * p;
-            }
-            b[row] -= f * b[col];
-        }
+/// The 3×3 system A·x = b by Cramer's rule (the matrix of MODEL §8.3 is well conditioned: its
+/// diagonal dominates); `None` where det A is zero.
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    // det of the matrix with columns (c0, c1, c2).
+    let det = |c0: [f64; 3], c1: [f64; 3], c2: [f64; 3]| {
+        c0[0] * (c1[1] * c2[2] - c1[2] * c2[1]) - c1[0] * (c0[1] * c2[2] - c0[2] * c2[1])
+            + c2[0] * (c0[1] * c1[2] - c0[2] * c1[1])
+    };
+    let column = |k: usize| [a[0][k], a[1][k], a[2][k]];
+    let (c0, c1, c2) = (column(0), column(1), column(2));
+    let d = det(c0, c1, c2);
+    if d == 0.0 {
+        return None;
     }
-    let mut x = [0.0; 3];
-    for row in (0..3).rev() {
-        let tail: f64 = (row + 1..3).map(|k| a[row][k] * x[k]).sum();
-        x[row] = (b[row] - tail) / a[row][row];
-    }
-    Some(x)
+    let inv = 1.0 / d;
+    Some([
+        det(b, c1, c2) * inv,
+        det(c0, b, c2) * inv,
+        det(c0, c1, b) * inv,
+    ])
 }
 
 #[cfg(test)]

@@ -174,11 +174,11 @@ fn row_force(
     rut_depth: f64,
     rut_cohesion: f64,
     speed: f64,
-    angle: f64,
+    angle_sin_cos: (f64, f64),
 ) -> TineForce {
     let (tines, rut_tines) = (row.tines, row.rut_tines);
     let g = G;
-    let angles = TineAngles::with_shear(angle, shear, m.tine_soil.tine_friction);
+    let angles = TineAngles::with_shear_sin_cos(angle_sin_cos, shear, m.tine_soil.tine_friction);
     let normal = draft_force_with(
         &angles,
         depth,
@@ -354,7 +354,7 @@ pub fn discrete_step(
                 -(p.tip.z - ground.height_m),
                 ground.cohesion_pa,
                 vt,
-                p.angle,
+                p.angle_sin_cos,
             );
             let gate = (10.0 * vt).tanh();
             fx = -gate * f.x;

@@ -1,11 +1,12 @@
 //! sin/cos, exp and ln as short polynomials, for the quadrature nodes of the contact integrals
-//! (MODEL §4.5–4.8), which need some forty of them per tire and step. Each is a truncated
-//! Taylor series (after a range reduction for exp and ln), good to a unit or two in the last
-//! place (the cosine near ±π/2: in absolute terms; the tests bound the error against the
-//! standard library), and free of branches and
-//! table look-ups: the `_each` forms run over a whole block of nodes and compile to vector
-//! instructions. Arguments outside the range a polynomial is written for go to the standard
-//! library, so every input gives the standard library's answer to round-off.
+//! (MODEL §4.5–4.8), which need some forty of them per tire and step. Each is a near-minimax
+//! polynomial (a Chebyshev fit, after a range reduction for exp and ln; the coefficients and the
+//! fits' errors are printed by `tools/fastmath_coefficients.py`), good to a unit or two in the
+//! last place (the cosine near ±π/2: in absolute terms; the tests bound the error against the
+//! standard library), and free of branches and table look-ups: the `_each` forms run over a
+//! whole block of nodes, with fused multiply–adds, and compile to vector instructions. Arguments
+//! outside the range a polynomial is written for go to the standard library, so every input
+//! gives the standard library's answer to round-off.
 
 use std::f64::consts::{LN_2, LOG2_E, SQRT_2};
 
@@ -27,92 +28,116 @@ const TWO_52: f64 = 4_503_599_627_370_496.0;
 
 /// c₀ + c₁·y + … + c_{N−1}·y^{N−1} by Estrin's scheme: pairs of terms first, then pairs of pairs
 /// (in y², y⁴, y⁸), so that the chain of dependent operations is about log₂ N long instead of N
-/// (up to 16 coefficients).
+/// (up to 16 coefficients). Every step is a fused multiply–add (`mul_add`, one rounding), which
+/// is one instruction where the processor has FMA and the same correctly rounded value where it
+/// has not.
+/// a·b + c, fused (one rounding) or not (two).
 #[inline(always)]
-fn estrin<const N: usize>(y: f64, c: [f64; N]) -> f64 {
+fn fma<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FUSED { a.mul_add(b, c) } else { a * b + c }
+}
+
+#[inline(always)]
+fn estrin<const N: usize, const FUSED: bool>(y: f64, c: [f64; N]) -> f64 {
     debug_assert!((2..=16).contains(&N));
-    let at = |i: usize| if i < N { c[i] } else { 0.0 };
     let y2 = y * y;
     let y4 = y2 * y2;
     let y8 = y4 * y4;
-    let pair = |i: usize| at(i) + at(i + 1) * y;
-    let quad = |i: usize| pair(i) + pair(i + 2) * y2;
-    let oct = |i: usize| quad(i) + quad(i + 4) * y4;
-    if N <= 8 { oct(0) } else { oct(0) + oct(8) * y8 }
+    // Each level combines two halves, and a half that lies wholly past the last coefficient is
+    // left out (N is a constant, so these tests vanish at compile time).
+    let pair = |i: usize| {
+        if i + 1 < N {
+            fma::<FUSED>(c[i + 1], y, c[i])
+        } else {
+            c[i]
+        }
+    };
+    let quad = |i: usize| {
+        if i + 2 < N {
+            fma::<FUSED>(pair(i + 2), y2, pair(i))
+        } else {
+            pair(i)
+        }
+    };
+    let oct = |i: usize| {
+        if i + 4 < N {
+            fma::<FUSED>(quad(i + 4), y4, quad(i))
+        } else {
+            quad(i)
+        }
+    };
+    if N <= 8 {
+        oct(0)
+    } else {
+        fma::<FUSED>(oct(8), y8, oct(0))
+    }
 }
 
-/// sin x for |x| ≤ 1.6: Taylor to x²¹ (the next term is below 2e-18).
+/// sin x for |x| ≤ 1.6, to x¹⁷ (the fit's error, times x³, is below 2e-18).
 #[inline(always)]
-fn sin_poly(x: f64) -> f64 {
+fn sin_poly<const FUSED: bool>(x: f64) -> f64 {
     let x2 = x * x;
-    // sin x = x + x³·(−1/6 + x²/120 − …)
-    let p = estrin(
+    // sin x = x + x³·p(x²), p near −1/6 + x²/120 − …
+    let p = estrin::<_, FUSED>(
         x2,
         [
-            -1.0 / 6.0,
-            1.0 / 120.0,
-            -1.0 / 5040.0,
-            1.0 / 362_880.0,
-            -1.0 / 39_916_800.0,
-            1.0 / 6_227_020_800.0,
-            -1.0 / 1_307_674_368_000.0,
-            1.0 / 355_687_428_096_000.0,
-            -1.0 / 121_645_100_408_832_000.0,
-            1.0 / 51_090_942_171_709_440_000.0,
+            -1.6666666666666666e-1,
+            8.33333333333331e-3,
+            -1.9841269841251312e-4,
+            2.755731921819272e-6,
+            -2.5052107495717588e-8,
+            1.605896959588758e-10,
+            -7.643728492315687e-13,
+            2.72848526429958e-15,
         ],
     );
-    x + x * x2 * p
+    fma::<FUSED>(x * x2, p, x)
 }
 
-/// cos x for |x| ≤ 1.6: Taylor to x²² (the next term is below 2e-19).
+/// cos x for |x| ≤ 1.6e0, to x¹⁶ (the fit's error, times x², is below 3e-17).
 #[inline(always)]
-fn cos_poly(x: f64) -> f64 {
+fn cos_poly<const FUSED: bool>(x: f64) -> f64 {
     let x2 = x * x;
-    // cos x = 1 + x²·(−1/2 + x²/24 − …)
-    let p = estrin(
+    // cos x = 1 + x²·p(x²), p near −1/2 + x²/24 − …
+    let p = estrin::<_, FUSED>(
         x2,
         [
             -0.5,
-            1.0 / 24.0,
-            -1.0 / 720.0,
-            1.0 / 40_320.0,
-            -1.0 / 3_628_800.0,
-            1.0 / 479_001_600.0,
-            -1.0 / 87_178_291_200.0,
-            1.0 / 20_922_789_888_000.0,
-            -1.0 / 6_402_373_705_728_000.0,
-            1.0 / 2_432_902_008_176_640_000.0,
-            -1.0 / 1_124_000_727_777_607_680_000.0,
+            4.166666666666624e-2,
+            -1.3888888888853772e-3,
+            2.4801587290607644e-5,
+            -2.7557317537571714e-7,
+            2.087661624946806e-9,
+            -1.1464231827944265e-11,
+            4.6220697732871495e-14,
         ],
     );
-    1.0 + x2 * p
+    fma::<FUSED>(x2, p, 1.0)
 }
 
 /// eˣ for |x| < 700.
 #[inline(always)]
-fn exp_poly(x: f64) -> f64 {
+fn exp_poly<const FUSED: bool>(x: f64) -> f64 {
     // x = k·ln 2 + r with |r| ≤ ln 2 / 2, eˣ = 2ᵏ·eʳ.
     let t = x * LOG2_E + ROUND;
     let k = t - ROUND;
     let r = (x - k * LN2_HI) - k * LN2_LO;
-    // Taylor to r¹³ (the next term is below 5e-18).
-    let p = estrin(
+    // To r¹¹ (the fit's relative error is below 4e-18).
+    let p = estrin::<_, FUSED>(
         r,
         [
             1.0,
             1.0,
-            0.5,
-            1.0 / 6.0,
-            1.0 / 24.0,
-            1.0 / 120.0,
-            1.0 / 720.0,
-            1.0 / 5040.0,
-            1.0 / 40_320.0,
-            1.0 / 362_880.0,
-            1.0 / 3_628_800.0,
-            1.0 / 39_916_800.0,
-            1.0 / 479_001_600.0,
-            1.0 / 6_227_020_800.0,
+            5.000000000000019e-1,
+            1.666666666666668e-1,
+            4.16666666664881e-2,
+            8.333333333319601e-3,
+            1.3888888952314775e-3,
+            1.9841269890047113e-4,
+            2.4801485482328494e-5,
+            2.755724091857897e-6,
+            2.763263963904103e-7,
+            2.5110037605963777e-8,
         ],
     );
     // 2ᵏ: k + 1023 (in [13, 2033]) is the low 12 bits of t's bits plus 1023, shifted into the
@@ -122,7 +147,7 @@ fn exp_poly(x: f64) -> f64 {
 
 /// ln x for a positive normal x.
 #[inline(always)]
-fn ln_poly(x: f64) -> f64 {
+fn ln_poly<const FUSED: bool>(x: f64) -> f64 {
     // x = 2ᵉ·m with m ∈ [1, 2), then m halved (and e raised) above √2.
     let bits = x.to_bits();
     let biased = f64::from_bits((bits >> 52) | TWO_52.to_bits()) - TWO_52;
@@ -130,67 +155,64 @@ fn ln_poly(x: f64) -> f64 {
     let high = m > SQRT_2;
     let m = if high { 0.5 * m } else { m };
     let e = biased - 1023.0 + if high { 1.0 } else { 0.0 };
-    // ln m = 2·atanh s with s = (m − 1)/(m + 1), |s| ≤ 0.1716: the odd series to s²¹ (the next
-    // term is below 1e-18 of the sum).
+    // ln m = 2·atanh s with s = (m − 1)/(m + 1), |s| ≤ 1.716e-1, to s¹⁵ (the fit's error, times
+    // 2s³, is below 2e-18).
     let f = m - 1.0;
     let s = f / (2.0 + f);
     let s2 = s * s;
-    let p = estrin(
+    let p = estrin::<_, FUSED>(
         s2,
         [
-            1.0 / 3.0,
-            1.0 / 5.0,
-            1.0 / 7.0,
-            1.0 / 9.0,
-            1.0 / 11.0,
-            1.0 / 13.0,
-            1.0 / 15.0,
-            1.0 / 17.0,
-            1.0 / 19.0,
-            1.0 / 21.0,
+            3.333333333333335e-1,
+            1.9999999999949752e-1,
+            1.4285714312987743e-1,
+            1.111110556739754e-1,
+            9.091444562630861e-2,
+            7.665860800278021e-2,
+            7.308224842521703e-2,
         ],
     );
-    let ln_m = 2.0 * s + 2.0 * s * s2 * p;
+    let ln_m = fma::<FUSED>(2.0 * s * s2, p, 2.0 * s);
     e * LN2_HI + (ln_m + e * LN2_LO)
 }
 
 /// sin x and cos x.
-#[inline]
+#[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() <= SIN_COS_RANGE {
-        (sin_poly(x), cos_poly(x))
+        (sin_poly::<false>(x), cos_poly::<false>(x))
     } else {
         x.sin_cos()
     }
 }
 
 /// eˣ.
-#[inline]
+#[inline(always)]
 pub fn exp(x: f64) -> f64 {
     if x.abs() < EXP_RANGE {
-        exp_poly(x)
+        exp_poly::<false>(x)
     } else {
         x.exp()
     }
 }
 
 /// ln x.
-#[inline]
+#[inline(always)]
 pub fn ln(x: f64) -> f64 {
     if (f64::MIN_POSITIVE..f64::INFINITY).contains(&x) {
-        ln_poly(x)
+        ln_poly::<false>(x)
     } else {
         x.ln()
     }
 }
 
 /// sin and cos of every element of `x`.
-#[inline]
+#[inline(always)]
 pub fn sin_cos_each<const N: usize>(x: &[f64; N], sin: &mut [f64; N], cos: &mut [f64; N]) {
     if x.iter().all(|v| v.abs() <= SIN_COS_RANGE) {
         for i in 0..N {
-            sin[i] = sin_poly(x[i]);
-            cos[i] = cos_poly(x[i]);
+            sin[i] = sin_poly::<true>(x[i]);
+            cos[i] = cos_poly::<true>(x[i]);
         }
     } else {
         for i in 0..N {
@@ -200,11 +222,11 @@ pub fn sin_cos_each<const N: usize>(x: &[f64; N], sin: &mut [f64; N], cos: &mut 
 }
 
 /// eˣ of every element, in place.
-#[inline]
+#[inline(always)]
 pub fn exp_each<const N: usize>(x: &mut [f64; N]) {
     if x.iter().all(|v| v.abs() < EXP_RANGE) {
         for v in x.iter_mut() {
-            *v = exp_poly(*v);
+            *v = exp_poly::<true>(*v);
         }
     } else {
         for v in x.iter_mut() {
@@ -214,13 +236,13 @@ pub fn exp_each<const N: usize>(x: &mut [f64; N]) {
 }
 
 /// ln x of every element, in place.
-#[inline]
+#[inline(always)]
 pub fn ln_each<const N: usize>(x: &mut [f64; N]) {
     if x.iter()
         .all(|v| (f64::MIN_POSITIVE..f64::INFINITY).contains(v))
     {
         for v in x.iter_mut() {
-            *v = ln_poly(*v);
+            *v = ln_poly::<true>(*v);
         }
     } else {
         for v in x.iter_mut() {
@@ -258,12 +280,16 @@ mod tests {
         // equal terms, exact in absolute terms only, which is all the integrands need).
         let (mut absolute, mut relative): (f64, f64) = (0.0, 0.0);
         for x in points(-1.6, 1.6, 200_000) {
-            let (s, c) = sin_cos(x);
+            // The scalar form (unfused) and the block form (fused multiply–adds).
+            let (mut s_each, mut c_each) = ([0.0], [0.0]);
+            sin_cos_each(&[x], &mut s_each, &mut c_each);
             let (s0, c0) = x.sin_cos();
-            absolute = absolute.max((s - s0).abs().max((c - c0).abs()) / f64::EPSILON);
-            for (a, b) in [(s, s0), (c, c0)] {
-                if b.abs() > 0.5 {
-                    relative = relative.max(ulps(a, b));
+            for (s, c) in [sin_cos(x), (s_each[0], c_each[0])] {
+                absolute = absolute.max((s - s0).abs().max((c - c0).abs()) / f64::EPSILON);
+                for (a, b) in [(s, s0), (c, c0)] {
+                    if b.abs() > 0.5 {
+                        relative = relative.max(ulps(a, b));
+                    }
                 }
             }
         }
@@ -275,7 +301,10 @@ mod tests {
         let (mut s, mut c) = ([0.0; 4], [0.0; 4]);
         sin_cos_each(&x, &mut s, &mut c);
         for i in 0..4 {
-            assert_eq!((s[i], c[i]), sin_cos(x[i]));
+            let (s0, c0) = sin_cos(x[i]);
+            assert!(
+                (s[i] - s0).abs() <= 4.0 * f64::EPSILON && (c[i] - c0).abs() <= 4.0 * f64::EPSILON
+            );
         }
         sin_cos_each(&[0.3, 2.0], &mut [0.0; 2], &mut [0.0; 2]);
     }
@@ -284,7 +313,9 @@ mod tests {
     fn exp_is_within_two_ulps_of_the_standard_library() {
         let mut worst: f64 = 0.0;
         for x in points(-699.0, 699.0, 200_000).chain(points(-2.0, 2.0, 100_000)) {
-            worst = worst.max(ulps(exp(x), x.exp()));
+            let mut each = [x];
+            exp_each(&mut each);
+            worst = worst.max(ulps(exp(x), x.exp())).max(ulps(each[0], x.exp()));
         }
         assert!(worst <= 2.0, "{worst}");
         assert_eq!(exp(0.0), 1.0);
@@ -293,7 +324,9 @@ mod tests {
         assert!(exp(f64::NAN).is_nan());
         let mut x = [0.5, -30.0, 12.0];
         exp_each(&mut x);
-        assert_eq!(x, [exp(0.5), exp(-30.0), exp(12.0)]);
+        for (a, b) in x.iter().zip([0.5f64, -30.0, 12.0]) {
+            assert!(ulps(*a, b.exp()) <= 2.0);
+        }
         let mut x = [0.5, -800.0];
         exp_each(&mut x);
         assert_eq!(x, [0.5f64.exp(), 0.0]);
@@ -303,18 +336,24 @@ mod tests {
     fn ln_is_within_two_ulps_of_the_standard_library() {
         let mut worst: f64 = 0.0;
         for x in points(1e-6, 4.0, 200_000).chain(points(0.5, 1.5, 100_000)) {
-            let (a, b) = (ln(x), x.ln());
-            // Near x = 1 the logarithm is small: compare against ln's slope there.
-            let err = if b.abs() < 0.25 {
-                (a - b).abs() / f64::EPSILON
-            } else {
-                ulps(a, b)
-            };
-            worst = worst.max(err);
+            let mut each = [x];
+            ln_each(&mut each);
+            let b = x.ln();
+            for a in [ln(x), each[0]] {
+                // Near x = 1 the logarithm is small: compare against ln's slope there.
+                let err = if b.abs() < 0.25 {
+                    (a - b).abs() / f64::EPSILON
+                } else {
+                    ulps(a, b)
+                };
+                worst = worst.max(err);
+            }
         }
         for e in -1000..1000 {
             let x = 1.37 * 2f64.powi(e);
-            worst = worst.max(ulps(ln(x), x.ln()));
+            let mut each = [x];
+            ln_each(&mut each);
+            worst = worst.max(ulps(ln(x), x.ln())).max(ulps(each[0], x.ln()));
         }
         assert!(worst <= 2.0, "{worst}");
         assert_eq!(ln(1.0), 0.0);
@@ -322,7 +361,9 @@ mod tests {
         assert!(ln(-1.0).is_nan());
         let mut x = [0.5, 3.0, 1e-3];
         ln_each(&mut x);
-        assert_eq!(x, [ln(0.5), ln(3.0), ln(1e-3)]);
+        for (a, b) in x.iter().zip([0.5f64, 3.0, 1e-3]) {
+            assert!(ulps(*a, b.ln()) <= 2.0);
+        }
         let mut x = [0.5, 0.0];
         ln_each(&mut x);
         assert_eq!(x, [0.5f64.ln(), f64::NEG_INFINITY]);

@@ -87,8 +87,8 @@ pub fn wheel_point(
 pub struct TineRowPose {
     pub tip: Vec2,
     pub top: Vec2,
-    /// Effective tine angle δ [rad].
-    pub angle: f64,
+    /// sin δ and cos δ of the effective tine angle δ (all the tine model uses of it).
+    pub angle_sin_cos: (f64, f64),
     /// Tip velocity (x is the tine speed of the Söhne model).
     pub tip_velocity: Vec2,
     /// Force application point M.
@@ -104,10 +104,13 @@ pub fn tine_row_pose(
     reference_angle: bool,
 ) -> TineRowPose {
     let slope = (tip.z - top.z) / (tip.x - top.x);
-    let angle = if reference_angle {
-        -slope.asin()
+    // sin δ and cos δ straight from the slope, without δ itself: δ = −arcsin(slope) has
+    // sin δ = −slope, δ = −arctan(slope) has sin δ = −slope/√(1 + slope²) (cos δ ≥ 0 for both).
+    let angle_sin_cos = if reference_angle {
+        (-slope, (1.0 - slope * slope).sqrt())
     } else {
-        -slope.atan()
+        let cos = 1.0 / (1.0 + slope * slope).sqrt();
+        (-slope * cos, cos)
     };
     let force_point = if top.z >= 0.0 {
         // Half-way between the tip and the original ground, on the tine line.
@@ -120,7 +123,7 @@ pub fn tine_row_pose(
     TineRowPose {
         tip,
         top,
-        angle,
+        angle_sin_cos,
         tip_velocity,
         force_point,
     }
@@ -138,9 +141,13 @@ mod tests {
         let top = Vec2::new(-1.2, -0.374 + 0.25 * d0.sin());
         let tip = Vec2::new(-1.2 + 0.25 * d0.cos(), tip.z);
         let p = tine_row_pose(tip, top, Vec2::default(), true);
-        assert!((p.angle - 0.485112).abs() < 1e-6);
+        let angle = |p: &TineRowPose| p.angle_sin_cos.0.atan2(p.angle_sin_cos.1);
+        assert!((angle(&p) - 0.485112).abs() < 1e-6);
+        let (sin, cos) = p.angle_sin_cos;
+        assert!((sin * sin + cos * cos - 1.0).abs() < 1e-15);
         let q = tine_row_pose(tip, top, Vec2::default(), false);
-        assert!((q.angle - d0).abs() < 1e-12);
+        assert!((angle(&q) - d0).abs() < 1e-12);
+        assert!((q.angle_sin_cos.0 - d0.sin()).abs() < 1e-15);
         // Top below ground ⇒ force at the tine centre.
         assert!((p.force_point.z - 0.5 * (tip.z + top.z)).abs() < 1e-12);
     }

@@ -76,9 +76,12 @@ impl TineAngles {
 
     /// For the effective tine angle `angle` [rad], the soil's shear terms and tine friction μ.
     pub fn with_shear(angle: f64, shear: &TineShear, mu: f64) -> Self {
-        let delta = angle;
+        Self::with_shear_sin_cos(super::fastmath::sin_cos(angle), shear, mu)
+    }
+
+    /// [`TineAngles::with_shear`] for the sine and cosine of the tine angle δ.
+    pub fn with_shear_sin_cos((sin_d, cos_d): (f64, f64), shear: &TineShear, mu: f64) -> Self {
         let (sin_b, cos_b) = (shear.sin_b, shear.cos_b);
-        let (sin_d, cos_d) = super::fastmath::sin_cos(delta);
         let sin_db = sin_d * cos_b + cos_d * sin_b;
         let cos_db = cos_d * cos_b - sin_d * sin_b;
         let tool_ratio = (cos_d - mu * sin_d) / (sin_d + mu * cos_d);

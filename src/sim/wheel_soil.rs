@@ -151,12 +151,13 @@ struct ShearForm {
 }
 
 impl ShearForm {
-    #[inline]
+    #[inline(always)]
     fn at(&self, theta: f64, sin_t: f64) -> f64 {
         self.p + self.q * theta + self.w * sin_t
     }
 
     /// (1 − c)·self + c·other.
+    #[inline(always)]
     fn blend(&self, other: &ShearForm, c: f64) -> ShearForm {
         ShearForm {
             p: (1.0 - c) * self.p + c * other.p,
@@ -168,6 +169,7 @@ impl ShearForm {
     /// The angles in the open interval (lo, hi) where j crosses `level`, ascending; `lo` and
     /// `hi` are (ϑ, sin ϑ). At most two: w > 0, so j is concave wherever sin ϑ > 0 (the 1° below
     /// ϑ = 0, where it is not, is too short to hold two).
+    #[inline(always)]
     fn crossings(&self, level: f64, lo: (f64, f64), hi: (f64, f64)) -> ([f64; 2], usize) {
         let g = |theta: f64, sin_t: f64| self.at(theta, sin_t) - level;
         let (g_lo, g_hi) = (g(lo.0, lo.1), g(hi.0, hi.1));
@@ -197,6 +199,7 @@ impl ShearForm {
 
     /// The crossing of `level` between a and b, given as (ϑ, j(ϑ) − level) with opposite signs:
     /// Newton from the secant point, kept inside the bracket by bisection.
+    #[inline(always)]
     fn crossing(&self, level: f64, a: (f64, f64), b: (f64, f64)) -> f64 {
         let a_below = a.1 < 0.0;
         let mut theta = a.0 - a.1 * (b.0 - a.0) / (b.1 - a.1);
@@ -225,11 +228,13 @@ impl ShearForm {
 }
 
 /// Entry angle ϑ_e for a sinkage coordinate `h` < 0 (MODEL §4.2).
+#[inline(always)]
 pub fn entry_angle(h: f64, radius: f64) -> f64 {
     (((radius + h.max(-radius)) / radius).acos()).min(89.0 * DEG)
 }
 
 /// Angle of maximum normal stress ϑ_m and the blend weight C_0 (MODEL §4.3).
+#[inline(always)]
 fn theta_m(slip: f64, entry_angle: f64, beta0: f64, k: &TireConstants) -> (f64, f64) {
     let abs_s = slip.abs();
     let beta1 = 1.0 / (1.0 + abs_s);
@@ -257,6 +262,7 @@ fn theta_m(slip: f64, entry_angle: f64, beta0: f64, k: &TireConstants) -> (f64, 
 }
 
 impl Profile {
+    #[inline(always)]
     fn new(
         h: f64,
         slip: f64,
@@ -328,7 +334,7 @@ impl Profile {
 
     /// Normal stresses σ = K·base^n for base = cos(ϑ or its rear-region image) − cos ϑ_e
     /// (MODEL §4.5–4.6), a block at a time.
-    #[inline]
+    #[inline(always)]
     fn stresses<const N: usize>(&self, base: &[f64; N]) -> [f64; N] {
         // Round-off can leave `base` a hair below zero at ϑ_e; the stress there is zero (and
         // the logarithm is taken of 1 instead).
@@ -357,7 +363,7 @@ impl Profile {
     }
 
     /// Shear displacement j(ϑ) (MODEL §4.7); `sin_t` = sin ϑ.
-    #[inline]
+    #[inline(always)]
     fn shear_displacement(&self, theta: f64, sin_t: f64) -> f64 {
         if theta >= self.theta_m {
             self.shear_front.at(theta, sin_t)
@@ -367,7 +373,7 @@ impl Profile {
     }
 
     /// The rear-region image of ϑ < ϑ_m on the front side (MODEL §4.6).
-    #[inline]
+    #[inline(always)]
     fn image(&self, theta: f64) -> f64 {
         self.entry_angle
             - (theta - self.exit_angle) / (self.theta_m - self.exit_angle)
@@ -378,13 +384,15 @@ impl Profile {
     /// image (the rear nodes are the images of the front ones, so both share σ). `singular`: the
     /// panel ends at ϑ_e and uses ϑ = upper − Δ·u² (dϑ = 2Δ·u du), which removes the
     /// (cos ϑ − cos ϑ_e)^n endpoint singularity of both stress branches.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // parallel arrays read clearest by index
     fn panel(
         &self,
-        nodes: &[(f64, f64)],
+        blocks: &[NodeBlock],
         lower: f64,
         upper: f64,
         singular: bool,
-        sums: &mut Sums,
+        sums: &mut LaneSums,
         soil: &ContactSoil,
     ) {
         let width = upper - lower;
@@ -392,67 +400,66 @@ impl Profile {
         let ratio = (self.theta_m - self.exit_angle) / (self.entry_angle - self.theta_m);
         let inv_k = 1.0 / soil.shear_modulus_m;
         let level = -soil.shear_modulus_m * std::f64::consts::LN_2;
-        for chunk in nodes.chunks(LANES) {
-            // A short chunk leaves the last lanes at u = 0 and weight 0: harmless to every
-            // function below, and left out of the sums.
-            let m = chunk.len();
-            let (mut u, mut w) = ([0.0; LANES], [0.0; LANES]);
-            for (i, &(a, b)) in chunk.iter().enumerate() {
-                (u[i], w[i]) = (a, b);
-            }
-            let mut front = Lanes::default();
+        for block in blocks {
+            let (u, w) = (&block.u, &block.w);
+            // Lanes 0..LANES are the front nodes, LANES.. their rear images.
+            let mut n = Nodes::default();
             if singular {
                 for i in 0..LANES {
-                    front.theta[i] = upper - width * u[i] * u[i];
-                    front.weight[i] = w[i] * 2.0 * width * u[i];
+                    n.theta[i] = upper - width * u[i] * u[i];
+                    n.weight[i] = w[i] * 2.0 * width * u[i];
                 }
             } else {
                 for i in 0..LANES {
-                    front.theta[i] = lower + width * u[i];
-                    front.weight[i] = w[i] * width;
+                    n.theta[i] = lower + width * u[i];
+                    n.weight[i] = w[i] * width;
                 }
             }
-            // The rear nodes are the images of the front ones.
-            let mut rear = Lanes::default();
             for i in 0..LANES {
-                rear.theta[i] = self.exit_angle + (self.entry_angle - front.theta[i]) * ratio;
-                rear.weight[i] = front.weight[i] * ratio;
+                n.theta[LANES + i] = self.exit_angle + (self.entry_angle - n.theta[i]) * ratio;
+                n.weight[LANES + i] = n.weight[i] * ratio;
             }
+            fastmath::sin_cos_each(&n.theta, &mut n.sin, &mut n.cos);
             let mut base = [0.0; LANES];
-            for lanes in [&mut front, &mut rear] {
-                fastmath::sin_cos_each(&lanes.theta, &mut lanes.sin, &mut lanes.cos);
-            }
             for i in 0..LANES {
-                base[i] = front.cos[i] - self.cos_e;
+                base[i] = n.cos[i] - self.cos_e;
             }
             let sigma = self.stresses(&base);
             // e^(−j/k) on each side. No kink lies inside the panel, so where j is below the
-            // clamp level at one node τ = −τ_max at all of them (MODEL §4.8): the exponential
-            // is not needed, and 4 (any value above 2) gives exactly that τ.
-            for (lanes, form) in [
-                (&mut front, &self.shear_front),
-                (&mut rear, &self.shear_rear),
-            ] {
-                if form.at(lanes.theta[0], lanes.sin[0]) < level {
-                    lanes.decay = [4.0; LANES];
-                } else {
-                    for i in 0..LANES {
-                        lanes.decay[i] = -form.at(lanes.theta[i], lanes.sin[i]) * inv_k;
-                    }
-                    fastmath::exp_each(&mut lanes.decay);
+            // clamp level at one node of a side, τ = −τ_max at all of them (MODEL §4.8): 4 (any
+            // value above 2) gives exactly that τ, and stands in for the exponential, which
+            // may be out of range there.
+            let mut decay = [0.0; 2 * LANES];
+            let clamped = [
+                self.shear_front.at(n.theta[0], n.sin[0]) < level,
+                self.shear_rear.at(n.theta[LANES], n.sin[LANES]) < level,
+            ];
+            for i in 0..LANES {
+                decay[i] = -self.shear_front.at(n.theta[i], n.sin[i]) * inv_k;
+                decay[LANES + i] =
+                    -self.shear_rear.at(n.theta[LANES + i], n.sin[LANES + i]) * inv_k;
+            }
+            if !(clamped[0] && clamped[1]) {
+                fastmath::exp_each(&mut decay);
+            }
+            for i in 0..2 * LANES {
+                if clamped[i / LANES] {
+                    decay[i] = 4.0;
                 }
             }
-            for lanes in [&front, &rear] {
-                for i in 0..m {
-                    self.add_node(
-                        sums,
-                        soil,
-                        lanes.weight[i],
-                        sigma[i],
-                        lanes.decay[i],
-                        lanes.sin[i],
-                        lanes.cos[i],
-                    );
+            // MODEL §4.8: τ = clamp(τ_max·(1 − e^(−j/k)), −|τ_max|, |τ_max|), τ_max = c + σ·tan φ,
+            // summed lane by lane.
+            for side in 0..2 {
+                for i in 0..LANES {
+                    let (j, sigma) = (side * LANES + i, sigma[i]);
+                    let tau_max = soil.cohesion_pa + sigma * self.tan_phi;
+                    let tau = clamp_abs(tau_max * (1.0 - decay[j]), tau_max.abs());
+                    let (weight, sin_t, cos_t) = (n.weight[j], n.sin[j], n.cos[j]);
+                    sums.sigma_cos[j] += weight * sigma * cos_t;
+                    sums.sigma_sin[j] += weight * sigma * sin_t;
+                    sums.tau_sin[j] += weight * tau * sin_t;
+                    sums.tau_cos[j] += weight * tau * cos_t;
+                    sums.tau[j] += weight * tau;
                 }
             }
         }
@@ -461,7 +468,7 @@ impl Profile {
     /// Adds one node to the five integrals of MODEL §4.8, with the shear stress
     /// τ = clamp(τ_max·(1 − e^(−j/k)), −|τ_max|, |τ_max|) and τ_max = c + σ·tan φ.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     fn add_node(
         &self,
         sums: &mut Sums,
@@ -480,6 +487,7 @@ impl Profile {
     /// Adds the nodes of `block` to the five integrals of MODEL §4.8, with the shear stress
     /// τ = clamp(τ_max·(1 − e^(−j/k)), −|τ_max|, |τ_max|) and τ_max = c + σ·tan φ.
     #[allow(clippy::needless_range_loop)] // parallel arrays read clearest by index
+    #[inline(always)]
     fn accumulate(&self, block: &Block, sums: &mut Sums, soil: &ContactSoil) {
         for i in 0..block.len {
             self.add_node(
@@ -495,22 +503,63 @@ impl Profile {
     }
 }
 
-/// Trapezoid points are evaluated in blocks of up to this many (and Gauss nodes in [`Lanes`] of
-/// half as many per side): each transcendental function then runs over a whole block back to
-/// back, and the arithmetic in plain loops, which is faster than one node at a time.
+/// Trapezoid points are evaluated in blocks of up to this many: each transcendental function
+/// then runs over a whole block back to back, and the arithmetic in plain loops, which is faster
+/// than one node at a time.
 const BLOCK: usize = 12;
 
-/// Gauss nodes per side evaluated together (the panel at ϑ_e has six).
-const LANES: usize = BLOCK / 2;
+/// Gauss nodes per side evaluated together: a whole vector register of four (AVX2), so that each
+/// side of [`Nodes`] is written and read back in whole registers (a read across two writes stalls
+/// the processor). The panel at ϑ_e takes two blocks, the others one.
+const LANES: usize = 4;
 
-/// The nodes of one side of a Gauss panel: angle ϑ, weight, sin ϑ, cos ϑ and e^(−j/k).
+/// x clamped to [−limit, limit] (`limit` ≥ 0), as `f64::clamp` but without its check of the
+/// bounds, which keeps a loop of these in vector instructions.
+#[inline(always)]
+fn clamp_abs(x: f64, limit: f64) -> f64 {
+    if x < -limit {
+        -limit
+    } else if x > limit {
+        limit
+    } else {
+        x
+    }
+}
+
+/// The nodes of a Gauss panel, front side in lanes 0..LANES and the rear images in the rest:
+/// angle ϑ, weight, sin ϑ and cos ϑ.
 #[derive(Default)]
-struct Lanes {
-    theta: [f64; LANES],
-    weight: [f64; LANES],
-    sin: [f64; LANES],
-    cos: [f64; LANES],
-    decay: [f64; LANES],
+struct Nodes {
+    theta: [f64; 2 * LANES],
+    weight: [f64; 2 * LANES],
+    sin: [f64; 2 * LANES],
+    cos: [f64; 2 * LANES],
+}
+
+/// The five integrals of MODEL §4.8 (without the w·R factors) as one running sum per lane of
+/// [`Nodes`], which keeps their additions independent of each other (and in vector registers);
+/// [`LaneSums::total`] adds the lanes up.
+#[derive(Default)]
+struct LaneSums {
+    sigma_cos: [f64; 2 * LANES],
+    sigma_sin: [f64; 2 * LANES],
+    tau_sin: [f64; 2 * LANES],
+    tau_cos: [f64; 2 * LANES],
+    tau: [f64; 2 * LANES],
+}
+
+impl LaneSums {
+    #[inline(always)]
+    fn total(&self) -> Sums {
+        let add = |lanes: &[f64; 2 * LANES]| lanes.iter().sum();
+        Sums {
+            sigma_cos: add(&self.sigma_cos),
+            sigma_sin: add(&self.sigma_sin),
+            tau_sin: add(&self.tau_sin),
+            tau_cos: add(&self.tau_cos),
+            tau: add(&self.tau),
+        }
+    }
 }
 
 /// One block of quadrature nodes: angle ϑ, sin ϑ, cos ϑ, normal stress σ, e^(−j/k) and weight.
@@ -550,7 +599,7 @@ struct Sums {
 }
 
 impl Sums {
-    #[inline]
+    #[inline(always)]
     fn add(&mut self, weight: f64, sigma: f64, tau: f64, sin_t: f64, cos_t: f64) {
         self.sigma_cos += weight * sigma * cos_t;
         self.sigma_sin += weight * sigma * sin_t;
@@ -606,9 +655,36 @@ pub enum Rule {
     /// the (cos ϑ − cos ϑ_e)^n endpoint singularity of both stress branches; `inner` in the
     /// other panels, in ϑ itself. Each rear panel is the image of a front one (MODEL §4.6).
     Gauss {
-        nodes: Vec<(f64, f64)>,
-        inner: Vec<(f64, f64)>,
+        nodes: Vec<NodeBlock>,
+        inner: Vec<NodeBlock>,
     },
+}
+
+/// Up to [`LANES`] Gauss nodes u and weights w on [0, 1], the lanes past the rule's last node
+/// at u = 0 and w = 0 (harmless to every function of the integrand, and adding nothing).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeBlock {
+    u: [f64; LANES],
+    w: [f64; LANES],
+}
+
+impl NodeBlock {
+    /// The nodes (u, w) in blocks of [`LANES`].
+    fn blocks(nodes: &[(f64, f64)]) -> Vec<NodeBlock> {
+        nodes
+            .chunks(LANES)
+            .map(|chunk| {
+                let mut block = NodeBlock {
+                    u: [0.0; LANES],
+                    w: [0.0; LANES],
+                };
+                for (i, &(u, w)) in chunk.iter().enumerate() {
+                    (block.u[i], block.w[i]) = (u, w);
+                }
+                block
+            })
+            .collect()
+    }
 }
 
 impl Rule {
@@ -626,10 +702,11 @@ impl Rule {
     pub fn gauss_panels(n: usize, inner: usize) -> Rule {
         // Map [−1, 1] to u ∈ [0, 1].
         let unit = |n| {
-            gauss_legendre(n)
+            let nodes: Vec<(f64, f64)> = gauss_legendre(n)
                 .into_iter()
                 .map(|(x, w)| (0.5 * (x + 1.0), 0.5 * w))
-                .collect()
+                .collect();
+            NodeBlock::blocks(&nodes)
         };
         Rule::Gauss {
             nodes: unit(n),
@@ -650,6 +727,7 @@ struct Rotor {
 }
 
 impl Rotor {
+    #[inline(always)]
     fn new(sin: f64, cos: f64, step: f64) -> Self {
         let (step_sin, step_cos) = step.sin_cos();
         Rotor {
@@ -660,7 +738,7 @@ impl Rotor {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn advance(&mut self) {
         let (s, c) = (self.sin, self.cos);
         self.sin = s * self.step_cos + c * self.step_sin;
@@ -696,8 +774,75 @@ pub enum Angles {
 }
 
 /// [`contact_forces`] with the choice of [`Angles`].
-#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+///
+/// On an x86-64 processor with AVX2 and FMA (nearly every one since 2013) the contact runs in a
+/// copy of the code compiled for them, which evaluates four quadrature nodes per instruction
+/// instead of two; elsewhere in the copy compiled for the baseline. Both do the same IEEE
+/// operations in the same order (every fused multiply–add is an explicit `mul_add`, correctly
+/// rounded on either), so they give the same bits.
+#[allow(clippy::too_many_arguments)]
 pub fn contact_forces_with(
+    h: f64,
+    slip: f64,
+    speed: f64,
+    radius: f64,
+    width: f64,
+    soil: &ContactSoil,
+    k: &TireConstants,
+    rule: &Rule,
+    angles: Angles,
+) -> ContactForces {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the processor has AVX2 and FMA, as just checked.
+        return unsafe {
+            contact_forces_avx2(h, slip, speed, radius, width, soil, k, rule, angles)
+        };
+    }
+    contact_forces_baseline(h, slip, speed, radius, width, soil, k, rule, angles)
+}
+
+/// The contact compiled for AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+fn contact_forces_avx2(
+    h: f64,
+    slip: f64,
+    speed: f64,
+    radius: f64,
+    width: f64,
+    soil: &ContactSoil,
+    k: &TireConstants,
+    rule: &Rule,
+    angles: Angles,
+) -> ContactForces {
+    contact_kernel(h, slip, speed, radius, width, soil, k, rule, angles)
+}
+
+/// The contact compiled for the baseline instruction set (public for the test that the two
+/// copies agree).
+#[doc(hidden)]
+#[allow(clippy::too_many_arguments)]
+pub fn contact_forces_baseline(
+    h: f64,
+    slip: f64,
+    speed: f64,
+    radius: f64,
+    width: f64,
+    soil: &ContactSoil,
+    k: &TireConstants,
+    rule: &Rule,
+    angles: Angles,
+) -> ContactForces {
+    contact_kernel(h, slip, speed, radius, width, soil, k, rule, angles)
+}
+
+/// The body of [`contact_forces_with`]: it and everything it calls are inlined into each copy,
+/// so that each is compiled whole for its instruction set.
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+#[inline(always)]
+fn contact_kernel(
     h: f64,
     slip: f64,
     speed: f64,
@@ -785,16 +930,18 @@ pub fn contact_forces_with(
             }
             // Panels on the front side from ϑ_e down to ϑ_m; the one at ϑ_e uses the u²
             // substitution.
+            let mut lane_sums = LaneSums::default();
             let mut upper = p.entry_angle;
             for i in (0..=n_cuts).rev() {
                 let lower = if i == 0 { p.theta_m } else { cuts[i - 1] };
                 if upper > lower {
                     let singular = i == n_cuts;
                     let panel_nodes = if singular { nodes } else { inner };
-                    p.panel(panel_nodes, lower, upper, singular, &mut sums, soil);
+                    p.panel(panel_nodes, lower, upper, singular, &mut lane_sums, soil);
                 }
                 upper = lower;
             }
+            sums = lane_sums.total();
         }
     }
     let wr = width * radius;
@@ -998,6 +1145,69 @@ mod tests {
             blend_exponent: 3.0,
         };
         (soil, k)
+    }
+
+    /// The copy of the contact compiled for AVX2 and FMA and the baseline copy give the same
+    /// bits (on a processor without them both calls run the baseline copy), over slip and skid,
+    /// the blend, several sinkages and both rules.
+    #[test]
+    fn both_compiled_copies_of_the_contact_give_the_same_bits() {
+        let (soil, k) = clayey();
+        let rut = soil.with_rut(4000.0, 17000.0, 0.003);
+        for rule in [
+            Rule::new(Quadrature::GaussLegendre, 2.0),
+            Rule::new(Quadrature::Trapezoid, 2.0),
+        ] {
+            for soil in [soil, rut] {
+                for h in [-0.002, -0.02, -0.06, -0.15] {
+                    for i in 0..=80 {
+                        let s = -1.0 + 0.025 * i as f64;
+                        for speed in [0.05, 2.0] {
+                            let args = (h, s, speed, 0.3175, 0.2032);
+                            let a = contact_forces_with(
+                                args.0,
+                                args.1,
+                                args.2,
+                                args.3,
+                                args.4,
+                                &soil,
+                                &k,
+                                &rule,
+                                Angles::Full,
+                            );
+                            let b = contact_forces_baseline(
+                                args.0,
+                                args.1,
+                                args.2,
+                                args.3,
+                                args.4,
+                                &soil,
+                                &k,
+                                &rule,
+                                Angles::Full,
+                            );
+                            let bits = |f: &ContactForces| {
+                                [
+                                    f.torque_nm,
+                                    f.f_sigma_z,
+                                    f.f_sigma_x,
+                                    f.f_tau_z,
+                                    f.f_tau_x,
+                                    f.psi_sigma,
+                                    f.psi_tau,
+                                    f.psi_sigma_sin_cos.0,
+                                    f.psi_sigma_sin_cos.1,
+                                    f.psi_tau_sin_cos.0,
+                                    f.psi_tau_sin_cos.1,
+                                ]
+                                .map(f64::to_bits)
+                            };
+                            assert_eq!(bits(&a), bits(&b), "h={h} s={s} speed={speed}");
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
