@@ -208,11 +208,15 @@ pub fn ln(x: f64) -> f64 {
 
 /// sin and cos of every element of `x`.
 #[inline(always)]
-pub fn sin_cos_each<const N: usize>(x: &[f64; N], sin: &mut [f64; N], cos: &mut [f64; N]) {
+pub fn sin_cos_each<const FUSED: bool, const N: usize>(
+    x: &[f64; N],
+    sin: &mut [f64; N],
+    cos: &mut [f64; N],
+) {
     if x.iter().all(|v| v.abs() <= SIN_COS_RANGE) {
         for i in 0..N {
-            sin[i] = sin_poly::<true>(x[i]);
-            cos[i] = cos_poly::<true>(x[i]);
+            sin[i] = sin_poly::<FUSED>(x[i]);
+            cos[i] = cos_poly::<FUSED>(x[i]);
         }
     } else {
         for i in 0..N {
@@ -223,10 +227,10 @@ pub fn sin_cos_each<const N: usize>(x: &[f64; N], sin: &mut [f64; N], cos: &mut 
 
 /// eˣ of every element, in place.
 #[inline(always)]
-pub fn exp_each<const N: usize>(x: &mut [f64; N]) {
+pub fn exp_each<const FUSED: bool, const N: usize>(x: &mut [f64; N]) {
     if x.iter().all(|v| v.abs() < EXP_RANGE) {
         for v in x.iter_mut() {
-            *v = exp_poly::<true>(*v);
+            *v = exp_poly::<FUSED>(*v);
         }
     } else {
         for v in x.iter_mut() {
@@ -237,12 +241,12 @@ pub fn exp_each<const N: usize>(x: &mut [f64; N]) {
 
 /// ln x of every element, in place.
 #[inline(always)]
-pub fn ln_each<const N: usize>(x: &mut [f64; N]) {
+pub fn ln_each<const FUSED: bool, const N: usize>(x: &mut [f64; N]) {
     if x.iter()
         .all(|v| (f64::MIN_POSITIVE..f64::INFINITY).contains(v))
     {
         for v in x.iter_mut() {
-            *v = ln_poly::<true>(*v);
+            *v = ln_poly::<FUSED>(*v);
         }
     } else {
         for v in x.iter_mut() {
@@ -280,11 +284,17 @@ mod tests {
         // equal terms, exact in absolute terms only, which is all the integrands need).
         let (mut absolute, mut relative): (f64, f64) = (0.0, 0.0);
         for x in points(-1.6, 1.6, 200_000) {
-            // The scalar form (unfused) and the block form (fused multiply–adds).
-            let (mut s_each, mut c_each) = ([0.0], [0.0]);
-            sin_cos_each(&[x], &mut s_each, &mut c_each);
+            // The scalar form and the block forms, with and without fused multiply–adds.
+            let (mut s_fused, mut c_fused) = ([0.0], [0.0]);
+            sin_cos_each::<true, 1>(&[x], &mut s_fused, &mut c_fused);
+            let (mut s_plain, mut c_plain) = ([0.0], [0.0]);
+            sin_cos_each::<false, 1>(&[x], &mut s_plain, &mut c_plain);
             let (s0, c0) = x.sin_cos();
-            for (s, c) in [sin_cos(x), (s_each[0], c_each[0])] {
+            for (s, c) in [
+                sin_cos(x),
+                (s_fused[0], c_fused[0]),
+                (s_plain[0], c_plain[0]),
+            ] {
                 absolute = absolute.max((s - s0).abs().max((c - c0).abs()) / f64::EPSILON);
                 for (a, b) in [(s, s0), (c, c0)] {
                     if b.abs() > 0.5 {
@@ -299,23 +309,26 @@ mod tests {
         assert!(sin_cos(f64::NAN).0.is_nan());
         let x = [0.3, -0.01, 1.2, 1.55];
         let (mut s, mut c) = ([0.0; 4], [0.0; 4]);
-        sin_cos_each(&x, &mut s, &mut c);
+        sin_cos_each::<true, 4>(&x, &mut s, &mut c);
         for i in 0..4 {
             let (s0, c0) = sin_cos(x[i]);
             assert!(
                 (s[i] - s0).abs() <= 4.0 * f64::EPSILON && (c[i] - c0).abs() <= 4.0 * f64::EPSILON
             );
         }
-        sin_cos_each(&[0.3, 2.0], &mut [0.0; 2], &mut [0.0; 2]);
+        sin_cos_each::<true, 2>(&[0.3, 2.0], &mut [0.0; 2], &mut [0.0; 2]);
     }
 
     #[test]
     fn exp_is_within_two_ulps_of_the_standard_library() {
         let mut worst: f64 = 0.0;
         for x in points(-699.0, 699.0, 200_000).chain(points(-2.0, 2.0, 100_000)) {
-            let mut each = [x];
-            exp_each(&mut each);
-            worst = worst.max(ulps(exp(x), x.exp())).max(ulps(each[0], x.exp()));
+            let (mut fused, mut plain) = ([x], [x]);
+            exp_each::<true, 1>(&mut fused);
+            exp_each::<false, 1>(&mut plain);
+            for a in [exp(x), fused[0], plain[0]] {
+                worst = worst.max(ulps(a, x.exp()));
+            }
         }
         assert!(worst <= 2.0, "{worst}");
         assert_eq!(exp(0.0), 1.0);
@@ -323,12 +336,12 @@ mod tests {
         assert_eq!(exp(800.0), f64::INFINITY);
         assert!(exp(f64::NAN).is_nan());
         let mut x = [0.5, -30.0, 12.0];
-        exp_each(&mut x);
+        exp_each::<true, 3>(&mut x);
         for (a, b) in x.iter().zip([0.5f64, -30.0, 12.0]) {
             assert!(ulps(*a, b.exp()) <= 2.0);
         }
         let mut x = [0.5, -800.0];
-        exp_each(&mut x);
+        exp_each::<true, 2>(&mut x);
         assert_eq!(x, [0.5f64.exp(), 0.0]);
     }
 
@@ -336,10 +349,11 @@ mod tests {
     fn ln_is_within_two_ulps_of_the_standard_library() {
         let mut worst: f64 = 0.0;
         for x in points(1e-6, 4.0, 200_000).chain(points(0.5, 1.5, 100_000)) {
-            let mut each = [x];
-            ln_each(&mut each);
+            let (mut fused, mut plain) = ([x], [x]);
+            ln_each::<true, 1>(&mut fused);
+            ln_each::<false, 1>(&mut plain);
             let b = x.ln();
-            for a in [ln(x), each[0]] {
+            for a in [ln(x), fused[0], plain[0]] {
                 // Near x = 1 the logarithm is small: compare against ln's slope there.
                 let err = if b.abs() < 0.25 {
                     (a - b).abs() / f64::EPSILON
@@ -351,21 +365,24 @@ mod tests {
         }
         for e in -1000..1000 {
             let x = 1.37 * 2f64.powi(e);
-            let mut each = [x];
-            ln_each(&mut each);
-            worst = worst.max(ulps(ln(x), x.ln())).max(ulps(each[0], x.ln()));
+            let (mut fused, mut plain) = ([x], [x]);
+            ln_each::<true, 1>(&mut fused);
+            ln_each::<false, 1>(&mut plain);
+            for a in [ln(x), fused[0], plain[0]] {
+                worst = worst.max(ulps(a, x.ln()));
+            }
         }
         assert!(worst <= 2.0, "{worst}");
         assert_eq!(ln(1.0), 0.0);
         assert_eq!(ln(0.0), f64::NEG_INFINITY);
         assert!(ln(-1.0).is_nan());
         let mut x = [0.5, 3.0, 1e-3];
-        ln_each(&mut x);
+        ln_each::<true, 3>(&mut x);
         for (a, b) in x.iter().zip([0.5f64, 3.0, 1e-3]) {
             assert!(ulps(*a, b.ln()) <= 2.0);
         }
         let mut x = [0.5, 0.0];
-        ln_each(&mut x);
+        ln_each::<true, 2>(&mut x);
         assert_eq!(x, [0.5f64.ln(), f64::NEG_INFINITY]);
     }
 }

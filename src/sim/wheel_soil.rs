@@ -332,10 +332,45 @@ impl Profile {
         }
     }
 
+    /// The application angle ψ = arctan(`ratio`) of MODEL §4.9 with its sine and cosine (see
+    /// [`contact_kernel`]). A method, not a closure, so that it is compiled into each copy of
+    /// the contact.
+    #[inline(always)]
+    fn application_angle(&self, ratio: f64, speed: f64, angles: Angles) -> (f64, (f64, f64)) {
+        let p = self;
+        let slow = 0.3 / 3.6;
+        if speed < slow {
+            let angle = ratio.atan();
+            let clamped = if angle.is_nan() {
+                p.entry_angle
+            } else {
+                angle.max(p.exit_angle).min(p.entry_angle)
+            };
+            let psi = clamped * speed.max(0.0) / slow;
+            return (psi, psi.sin_cos());
+        }
+        if ratio.is_nan() || ratio * p.cos_e >= p.sin_e {
+            return (p.entry_angle, (p.sin_e, p.cos_e));
+        }
+        // Below ϑ_b only if r < tan ϑ_b, which needs no look when ϑ_b ≤ 0 ≤ r.
+        if ratio < 0.0 || p.exit_angle > 0.0 {
+            let (sin_b, cos_b) = fastmath::sin_cos(p.exit_angle);
+            if ratio * cos_b <= sin_b {
+                return (p.exit_angle, (sin_b, cos_b));
+            }
+        }
+        let cos = 1.0 / (1.0 + ratio * ratio).sqrt();
+        let psi = match angles {
+            Angles::Full => ratio.atan().max(p.exit_angle).min(p.entry_angle),
+            Angles::SinCosOnly => f64::NAN,
+        };
+        (psi, (ratio * cos, cos))
+    }
+
     /// Normal stresses σ = K·base^n for base = cos(ϑ or its rear-region image) − cos ϑ_e
     /// (MODEL §4.5–4.6), a block at a time.
     #[inline(always)]
-    fn stresses<const N: usize>(&self, base: &[f64; N]) -> [f64; N] {
+    fn stresses<const FUSED: bool, const N: usize>(&self, base: &[f64; N]) -> [f64; N] {
         // Round-off can leave `base` a hair below zero at ϑ_e; the stress there is zero (and
         // the logarithm is taken of 1 instead).
         let mut power = [0.0; N];
@@ -346,11 +381,11 @@ impl Profile {
                 self.radius_over_b * base[i]
             };
         }
-        fastmath::ln_each(&mut power);
+        fastmath::ln_each::<FUSED, N>(&mut power);
         for v in power.iter_mut() {
             *v *= self.n;
         }
-        fastmath::exp_each(&mut power);
+        fastmath::exp_each::<FUSED, N>(&mut power);
         let mut sigma = [0.0; N];
         for i in 0..N {
             sigma[i] = if base[i] <= 0.0 {
@@ -386,7 +421,7 @@ impl Profile {
     /// (cos ϑ − cos ϑ_e)^n endpoint singularity of both stress branches.
     #[inline(always)]
     #[allow(clippy::needless_range_loop)] // parallel arrays read clearest by index
-    fn panel(
+    fn panel<const FUSED: bool>(
         &self,
         blocks: &[NodeBlock],
         lower: f64,
@@ -419,12 +454,12 @@ impl Profile {
                 n.theta[LANES + i] = self.exit_angle + (self.entry_angle - n.theta[i]) * ratio;
                 n.weight[LANES + i] = n.weight[i] * ratio;
             }
-            fastmath::sin_cos_each(&n.theta, &mut n.sin, &mut n.cos);
+            fastmath::sin_cos_each::<FUSED, { 2 * LANES }>(&n.theta, &mut n.sin, &mut n.cos);
             let mut base = [0.0; LANES];
             for i in 0..LANES {
                 base[i] = n.cos[i] - self.cos_e;
             }
-            let sigma = self.stresses(&base);
+            let sigma = self.stresses::<FUSED, LANES>(&base);
             // e^(−j/k) on each side. No kink lies inside the panel, so where j is below the
             // clamp level at one node of a side, τ = −τ_max at all of them (MODEL §4.8): 4 (any
             // value above 2) gives exactly that τ, and stands in for the exponential, which
@@ -440,7 +475,7 @@ impl Profile {
                     -self.shear_rear.at(n.theta[LANES + i], n.sin[LANES + i]) * inv_k;
             }
             if !(clamped[0] && clamped[1]) {
-                fastmath::exp_each(&mut decay);
+                fastmath::exp_each::<FUSED, { 2 * LANES }>(&mut decay);
             }
             for i in 0..2 * LANES {
                 if clamped[i / LANES] {
@@ -777,9 +812,10 @@ pub enum Angles {
 ///
 /// On an x86-64 processor with AVX2 and FMA (nearly every one since 2013) the contact runs in a
 /// copy of the code compiled for them, which evaluates four quadrature nodes per instruction
-/// instead of two; elsewhere in the copy compiled for the baseline. Both do the same IEEE
-/// operations in the same order (every fused multiply–add is an explicit `mul_add`, correctly
-/// rounded on either), so they give the same bits.
+/// instead of two and its polynomials with fused multiply–adds; elsewhere in the copy compiled
+/// for the baseline, with a separate multiply and add (a fused one would have to be emulated,
+/// four times slower). The two differ in round-off only, and a processor always takes the same
+/// copy, so a run gives the same numbers every time on it.
 #[allow(clippy::too_many_arguments)]
 pub fn contact_forces_with(
     h: f64,
@@ -817,11 +853,11 @@ fn contact_forces_avx2(
     rule: &Rule,
     angles: Angles,
 ) -> ContactForces {
-    contact_kernel(h, slip, speed, radius, width, soil, k, rule, angles)
+    contact_kernel::<true>(h, slip, speed, radius, width, soil, k, rule, angles)
 }
 
-/// The contact compiled for the baseline instruction set (public for the test that the two
-/// copies agree).
+/// The contact compiled for the baseline instruction set, without fused multiply–adds (public
+/// for the test that the two copies agree).
 #[doc(hidden)]
 #[allow(clippy::too_many_arguments)]
 pub fn contact_forces_baseline(
@@ -835,14 +871,15 @@ pub fn contact_forces_baseline(
     rule: &Rule,
     angles: Angles,
 ) -> ContactForces {
-    contact_kernel(h, slip, speed, radius, width, soil, k, rule, angles)
+    contact_kernel::<false>(h, slip, speed, radius, width, soil, k, rule, angles)
 }
 
 /// The body of [`contact_forces_with`]: it and everything it calls are inlined into each copy,
-/// so that each is compiled whole for its instruction set.
+/// so that each is compiled whole for its instruction set; `FUSED`: the polynomials use fused
+/// multiply–adds.
 #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 #[inline(always)]
-fn contact_kernel(
+fn contact_kernel<const FUSED: bool>(
     h: f64,
     slip: f64,
     speed: f64,
@@ -894,11 +931,11 @@ fn contact_kernel(
                     image.advance();
                 }
                 let inv_k = 1.0 / soil.shear_modulus_m;
-                b.sigma = p.stresses(&base);
+                b.sigma = p.stresses::<FUSED, BLOCK>(&base);
                 for i in 0..b.len {
                     b.decay[i] = -p.shear_displacement(b.theta[i], b.sin[i]) * inv_k;
                 }
-                fastmath::exp_each(&mut b.decay);
+                fastmath::exp_each::<FUSED, BLOCK>(&mut b.decay);
                 p.accumulate(&b, &mut sums, soil);
             }
         }
@@ -937,7 +974,7 @@ fn contact_kernel(
                 if upper > lower {
                     let singular = i == n_cuts;
                     let panel_nodes = if singular { nodes } else { inner };
-                    p.panel(panel_nodes, lower, upper, singular, &mut lane_sums, soil);
+                    p.panel::<FUSED>(panel_nodes, lower, upper, singular, &mut lane_sums, soil);
                 }
                 upper = lower;
             }
@@ -955,38 +992,8 @@ fn contact_kernel(
     // lies beyond tan ϑ_b or tan ϑ_e; between them, and where the scaling does not act, sin ψ
     // and cos ψ follow from r itself, r/√(1 + r²) and 1/√(1 + r²), and ψ = arctan r is computed
     // only if `angles` asks for it.
-    let slow = 0.3 / 3.6;
-    let exit_sin_cos = || fastmath::sin_cos(p.exit_angle);
-    let application_angle = |ratio: f64| -> (f64, (f64, f64)) {
-        if speed < slow {
-            let angle = ratio.atan();
-            let clamped = if angle.is_nan() {
-                p.entry_angle
-            } else {
-                angle.max(p.exit_angle).min(p.entry_angle)
-            };
-            let psi = clamped * speed.max(0.0) / slow;
-            return (psi, psi.sin_cos());
-        }
-        if ratio.is_nan() || ratio * p.cos_e >= p.sin_e {
-            return (p.entry_angle, (p.sin_e, p.cos_e));
-        }
-        // Below ϑ_b only if r < tan ϑ_b, which needs no look when ϑ_b ≤ 0 ≤ r.
-        if ratio < 0.0 || p.exit_angle > 0.0 {
-            let (sin_b, cos_b) = exit_sin_cos();
-            if ratio * cos_b <= sin_b {
-                return (p.exit_angle, (sin_b, cos_b));
-            }
-        }
-        let cos = 1.0 / (1.0 + ratio * ratio).sqrt();
-        let psi = match angles {
-            Angles::Full => ratio.atan().max(p.exit_angle).min(p.entry_angle),
-            Angles::SinCosOnly => f64::NAN,
-        };
-        (psi, (ratio * cos, cos))
-    };
-    let (psi_sigma, psi_sigma_sin_cos) = application_angle(-f_sigma_x / f_sigma_z);
-    let (psi_tau, psi_tau_sin_cos) = application_angle(f_tau_z / f_tau_x);
+    let (psi_sigma, psi_sigma_sin_cos) = p.application_angle(-f_sigma_x / f_sigma_z, speed, angles);
+    let (psi_tau, psi_tau_sin_cos) = p.application_angle(f_tau_z / f_tau_x, speed, angles);
     ContactForces {
         torque_nm,
         f_sigma_z,
@@ -1147,67 +1154,68 @@ mod tests {
         (soil, k)
     }
 
-    /// The copy of the contact compiled for AVX2 and FMA and the baseline copy give the same
-    /// bits (on a processor without them both calls run the baseline copy), over slip and skid,
-    /// the blend, several sinkages and both rules.
+    /// The copy of the contact compiled for AVX2 and FMA and the baseline copy agree to
+    /// round-off (on a processor without AVX2 and FMA both calls run the baseline copy), over
+    /// slip and skid, the blend, several sinkages and both rules.
     #[test]
-    fn both_compiled_copies_of_the_contact_give_the_same_bits() {
+    fn both_compiled_copies_of_the_contact_agree_to_round_off() {
         let (soil, k) = clayey();
         let rut = soil.with_rut(4000.0, 17000.0, 0.003);
-        for rule in [
+        let rules = [
             Rule::new(Quadrature::GaussLegendre, 2.0),
             Rule::new(Quadrature::Trapezoid, 2.0),
-        ] {
+        ];
+        let mut worst: f64 = 0.0;
+        for rule in &rules {
             for soil in [soil, rut] {
                 for h in [-0.002, -0.02, -0.06, -0.15] {
                     for i in 0..=80 {
                         let s = -1.0 + 0.025 * i as f64;
                         for speed in [0.05, 2.0] {
-                            let args = (h, s, speed, 0.3175, 0.2032);
+                            let (r, w) = (0.3175, 0.2032);
                             let a = contact_forces_with(
-                                args.0,
-                                args.1,
-                                args.2,
-                                args.3,
-                                args.4,
+                                h,
+                                s,
+                                speed,
+                                r,
+                                w,
                                 &soil,
                                 &k,
-                                &rule,
+                                rule,
                                 Angles::Full,
                             );
                             let b = contact_forces_baseline(
-                                args.0,
-                                args.1,
-                                args.2,
-                                args.3,
-                                args.4,
+                                h,
+                                s,
+                                speed,
+                                r,
+                                w,
                                 &soil,
                                 &k,
-                                &rule,
+                                rule,
                                 Angles::Full,
                             );
-                            let bits = |f: &ContactForces| {
-                                [
-                                    f.torque_nm,
-                                    f.f_sigma_z,
-                                    f.f_sigma_x,
-                                    f.f_tau_z,
-                                    f.f_tau_x,
-                                    f.psi_sigma,
-                                    f.psi_tau,
-                                    f.psi_sigma_sin_cos.0,
-                                    f.psi_sigma_sin_cos.1,
-                                    f.psi_tau_sin_cos.0,
-                                    f.psi_tau_sin_cos.1,
-                                ]
-                                .map(f64::to_bits)
-                            };
-                            assert_eq!(bits(&a), bits(&b), "h={h} s={s} speed={speed}");
+                            // Forces relative to the contact's force scale, angles in radians.
+                            let scale = (b.f_sigma_x + b.f_tau_x).hypot(b.f_sigma_z + b.f_tau_z);
+                            let forces = [
+                                (a.f_sigma_z, b.f_sigma_z),
+                                (a.f_sigma_x, b.f_sigma_x),
+                                (a.f_tau_z, b.f_tau_z),
+                                (a.f_tau_x, b.f_tau_x),
+                                (a.torque_nm / r, b.torque_nm / r),
+                            ];
+                            for (x, y) in forces {
+                                worst = worst.max((x - y).abs() / scale);
+                            }
+                            for (x, y) in [(a.psi_sigma, b.psi_sigma), (a.psi_tau, b.psi_tau)] {
+                                worst = worst.max((x - y).abs());
+                            }
                         }
                     }
                 }
             }
         }
+        assert!(worst < 1e-12, "worst difference {worst:e}");
     }
 
     #[test]
