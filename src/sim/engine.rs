@@ -525,6 +525,18 @@ pub fn derivatives_from(
     held: &Held,
     hints: &mut StageHints,
 ) -> State {
+    derivatives_and_axles(m, t, y, held, hints).0
+}
+
+/// `derivatives_from`, with the axle states (`axle_states` at `y`) it found on the way.
+#[inline]
+fn derivatives_and_axles(
+    m: &Model,
+    t: f64,
+    y: &State,
+    held: &Held,
+    hints: &mut StageHints,
+) -> (State, (AxleState, AxleState)) {
     let mut d = [0.0; ix::LEN];
     let (vx, vz, omega, omega_t) = (y[ix::VX], y[ix::VZ], y[ix::OMEGA], y[ix::HARROW_OMEGA]);
     d[ix::X] = vx;
@@ -603,7 +615,7 @@ pub fn derivatives_from(
     d[ix::HARROW_TIRE_LOSS] = 2.0 * held.torque_harrow * spin_h - harrow_tire_power;
     d[ix::TINE_WORK] = -(held.tine_fx * v_t.x + held.tine_fz * v_t.z + held.tine_moment * omega_t);
     d[ix::REGENERATED] = (-front.electrical_power_w).max(0.0) + (-rear.electrical_power_w).max(0.0);
-    d
+    (d, (front, rear))
 }
 
 const SPINS: [usize; 3] = [ix::SPIN_FRONT, ix::SPIN_REAR, ix::SPIN_HARROW];
@@ -625,8 +637,20 @@ pub fn ode3(m: &Model, t: f64, y: &State, held: &Held) -> State {
 /// `ode3`, with the table look-ups starting from `hints` and leaving the segments of the last
 /// stage there: the next step's stages, at nearly the same speeds, mostly find them again.
 pub fn ode3_from(m: &Model, t: f64, y: &State, held: &Held, hints: &mut StageHints) -> State {
+    ode3_and_axles(m, t, y, held, hints).0
+}
+
+/// `ode3_from`, with the axle states at `y` (those of `axle_states`, found by the first stage):
+/// the run's averages need them too.
+pub fn ode3_and_axles(
+    m: &Model,
+    t: f64,
+    y: &State,
+    held: &Held,
+    hints: &mut StageHints,
+) -> (State, (AxleState, AxleState)) {
     let h = m.h;
-    let k1 = derivatives_from(m, t, y, held, hints);
+    let (k1, axles) = derivatives_and_axles(m, t, y, held, hints);
     let k2 = derivatives_from(m, t + 0.5 * h, &stage(y, &k1, 0.5 * h), held, hints);
     let k3 = derivatives_from(m, t + 0.75 * h, &stage(y, &k2, 0.75 * h), held, hints);
     let mut out = *y;
@@ -636,7 +660,7 @@ pub fn ode3_from(m: &Model, t: f64, y: &State, held: &Held, hints: &mut StageHin
     for i in SPINS {
         out[i] = out[i].max(0.0);
     }
-    out
+    (out, axles)
 }
 
 /// Kinetic and potential energy of robot, wheels and harrow [J].

@@ -11,6 +11,7 @@ use super::outcome::{
     ChannelSet, ConstantSpeed, Failure, FailureReason, MainCycle, Outcome, Recorder,
     TineRowAverages,
 };
+use super::powertrain::AxleState;
 use super::terrain::Terrain;
 use super::validate::{ValidScenario, ValidationErrors};
 
@@ -114,10 +115,11 @@ struct Averages {
 }
 
 impl Averages {
-    fn add(&mut self, m: &Model, y: &State, d: &Discrete, hints: &mut StageHints) {
+    /// Adds the step at `y`, with its discrete part `d` and its axle states `axles`.
+    fn add(&mut self, m: &Model, y: &State, d: &Discrete, axles: &(AxleState, AxleState)) {
         let s = &mut self.sum;
         let cmd = &d.held.commands;
-        let (front, rear) = engine::axle_states_from(m, y, cmd, hints);
+        let (front, rear) = axles;
         for (i, r) in self.rows[..m.row_count].iter_mut().enumerate() {
             r.depth_m -= d.tine_tip_z[i];
             r.draft_force_n -= d.tine_fx[i];
@@ -473,6 +475,9 @@ impl Runner {
                 Err(StepError::OffGrid(e)) => return Ok(Some(End::OffGrid(e.to_string()))),
                 Err(StepError::Singular) => return Ok(Some(End::NonFinite)),
             };
+            // The continuous part of the step (pure: the stop conditions below may still end the
+            // run before it is used); its first stage's axle states serve the averages.
+            let (next, axles) = engine::ode3_and_axles(m, t, &y, &d.held, &mut self.hints);
             let c = &d.held.commands;
             self.gain_free &= c.throttle_front == 0.0
                 && c.throttle_rear == 0.0
@@ -498,7 +503,7 @@ impl Runner {
                     self.previous_speed = Some(y[ix::VX]);
                     self.constant_started |= d.reference >= v_max;
                     if self.constant_started && !self.cycle.main.triggered() {
-                        self.averages.add(m, &y, &d, &mut self.hints);
+                        self.averages.add(m, &y, &d, &axles);
                         if stop.when_out_of_reach && self.time_to_target.is_none() {
                             self.second_sum += y[ix::VX];
                             if (self.averages.n as u64).is_multiple_of(steps_per_second) {
@@ -566,7 +571,6 @@ impl Runner {
                 return Err(SimError::Cancelled);
             }
 
-            let next = engine::ode3_from(m, t, &y, &d.held, &mut self.hints);
             if next.iter().any(|v| !v.is_finite()) {
                 return Ok(Some(End::NonFinite));
             }
