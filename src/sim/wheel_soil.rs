@@ -828,68 +828,67 @@ pub fn contact_forces_with(
     rule: &Rule,
     angles: Angles,
 ) -> ContactForces {
+    let q = Query {
+        h,
+        slip,
+        speed,
+        radius,
+        width,
+        soil,
+        k,
+        rule,
+        angles,
+    };
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the processor has AVX2 and FMA, as just checked.
-        return unsafe {
-            contact_forces_avx2(h, slip, speed, radius, width, soil, k, rule, angles)
-        };
+        return unsafe { contact_forces_avx2(&q) };
     }
-    contact_forces_baseline(h, slip, speed, radius, width, soil, k, rule, angles)
+    contact_forces_baseline(&q)
+}
+
+/// The arguments of [`contact_forces_with`].
+struct Query<'a> {
+    h: f64,
+    slip: f64,
+    speed: f64,
+    radius: f64,
+    width: f64,
+    soil: &'a ContactSoil,
+    k: &'a TireConstants,
+    rule: &'a Rule,
+    angles: Angles,
 }
 
 /// The contact compiled for AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-#[allow(clippy::too_many_arguments)]
-fn contact_forces_avx2(
-    h: f64,
-    slip: f64,
-    speed: f64,
-    radius: f64,
-    width: f64,
-    soil: &ContactSoil,
-    k: &TireConstants,
-    rule: &Rule,
-    angles: Angles,
-) -> ContactForces {
-    contact_kernel::<true>(h, slip, speed, radius, width, soil, k, rule, angles)
+fn contact_forces_avx2(q: &Query) -> ContactForces {
+    contact_kernel::<true>(q)
 }
 
-/// The contact compiled for the baseline instruction set, without fused multiply–adds (public
-/// for the test that the two copies agree).
-#[doc(hidden)]
-#[allow(clippy::too_many_arguments)]
-pub fn contact_forces_baseline(
-    h: f64,
-    slip: f64,
-    speed: f64,
-    radius: f64,
-    width: f64,
-    soil: &ContactSoil,
-    k: &TireConstants,
-    rule: &Rule,
-    angles: Angles,
-) -> ContactForces {
-    contact_kernel::<false>(h, slip, speed, radius, width, soil, k, rule, angles)
+/// The contact compiled for the baseline instruction set, without fused multiply–adds.
+fn contact_forces_baseline(q: &Query) -> ContactForces {
+    contact_kernel::<false>(q)
 }
 
 /// The body of [`contact_forces_with`]: it and everything it calls are inlined into each copy,
 /// so that each is compiled whole for its instruction set; `FUSED`: the polynomials use fused
 /// multiply–adds.
-#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+#[allow(clippy::needless_range_loop)]
 #[inline(always)]
-fn contact_kernel<const FUSED: bool>(
-    h: f64,
-    slip: f64,
-    speed: f64,
-    radius: f64,
-    width: f64,
-    soil: &ContactSoil,
-    k: &TireConstants,
-    rule: &Rule,
-    angles: Angles,
-) -> ContactForces {
+fn contact_kernel<const FUSED: bool>(q: &Query) -> ContactForces {
+    let &Query {
+        h,
+        slip,
+        speed,
+        radius,
+        width,
+        soil,
+        k,
+        rule,
+        angles,
+    } = q;
     // MODEL §4.1: no contact.
     if h >= 0.0 {
         return ContactForces::default();
@@ -1173,28 +1172,20 @@ mod tests {
                         let s = -1.0 + 0.025 * i as f64;
                         for speed in [0.05, 2.0] {
                             let (r, w) = (0.3175, 0.2032);
-                            let a = contact_forces_with(
+                            let q = Query {
                                 h,
-                                s,
+                                slip: s,
                                 speed,
-                                r,
-                                w,
-                                &soil,
-                                &k,
+                                radius: r,
+                                width: w,
+                                soil: &soil,
+                                k: &k,
                                 rule,
-                                Angles::Full,
-                            );
-                            let b = contact_forces_baseline(
-                                h,
-                                s,
-                                speed,
-                                r,
-                                w,
-                                &soil,
-                                &k,
-                                rule,
-                                Angles::Full,
-                            );
+                                angles: Angles::Full,
+                            };
+                            let a =
+                                contact_forces_with(h, s, speed, r, w, &soil, &k, rule, q.angles);
+                            let b = contact_forces_baseline(&q);
                             // Forces relative to the contact's force scale, angles in radians.
                             let scale = (b.f_sigma_x + b.f_tau_x).hypot(b.f_sigma_z + b.f_tau_z);
                             let forces = [
