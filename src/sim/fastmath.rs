@@ -319,14 +319,20 @@ mod tests {
         sin_cos_each::<true, 2>(&[0.3, 2.0], &mut [0.0; 2], &mut [0.0; 2]);
     }
 
+    /// `each` on the one-element block [x], with and without fused multiply–adds.
+    fn block_forms(x: f64, fused: fn(&mut [f64; 1]), plain: fn(&mut [f64; 1])) -> [f64; 2] {
+        let (mut a, mut b) = ([x], [x]);
+        fused(&mut a);
+        plain(&mut b);
+        [a[0], b[0]]
+    }
+
     #[test]
     fn exp_is_within_two_ulps_of_the_standard_library() {
         let mut worst: f64 = 0.0;
         for x in points(-699.0, 699.0, 200_000).chain(points(-2.0, 2.0, 100_000)) {
-            let (mut fused, mut plain) = ([x], [x]);
-            exp_each::<true, 1>(&mut fused);
-            exp_each::<false, 1>(&mut plain);
-            for a in [exp(x), fused[0], plain[0]] {
+            let [fused, plain] = block_forms(x, exp_each::<true, 1>, exp_each::<false, 1>);
+            for a in [exp(x), fused, plain] {
                 worst = worst.max(ulps(a, x.exp()));
             }
         }
@@ -349,11 +355,9 @@ mod tests {
     fn ln_is_within_two_ulps_of_the_standard_library() {
         let mut worst: f64 = 0.0;
         for x in points(1e-6, 4.0, 200_000).chain(points(0.5, 1.5, 100_000)) {
-            let (mut fused, mut plain) = ([x], [x]);
-            ln_each::<true, 1>(&mut fused);
-            ln_each::<false, 1>(&mut plain);
+            let [fused, plain] = block_forms(x, ln_each::<true, 1>, ln_each::<false, 1>);
             let b = x.ln();
-            for a in [ln(x), fused[0], plain[0]] {
+            for a in [ln(x), fused, plain] {
                 // Near x = 1 the logarithm is small: compare against ln's slope there.
                 let err = if b.abs() < 0.25 {
                     (a - b).abs() / f64::EPSILON
@@ -365,10 +369,8 @@ mod tests {
         }
         for e in -1000..1000 {
             let x = 1.37 * 2f64.powi(e);
-            let (mut fused, mut plain) = ([x], [x]);
-            ln_each::<true, 1>(&mut fused);
-            ln_each::<false, 1>(&mut plain);
-            for a in [ln(x), fused[0], plain[0]] {
+            let [fused, plain] = block_forms(x, ln_each::<true, 1>, ln_each::<false, 1>);
+            for a in [ln(x), fused, plain] {
                 worst = worst.max(ulps(a, x.ln()));
             }
         }

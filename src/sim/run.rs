@@ -595,18 +595,11 @@ impl Runner {
         }
     }
 
-    fn trace(self, m: &Model, end: End) -> Trace {
+    fn trace(mut self, m: &Model, end: End) -> Trace {
+        let series = self.series.take();
         Trace {
-            end,
-            y: self.y,
-            t_last: self.k as f64 * m.h,
-            main_start: self.cycle.main_start(&m.cycle),
-            baseline: self.baseline,
-            distance: self.distance,
-            averages: self.averages,
-            time_to_target: self.time_to_target,
-            peak_speed: self.peak_speed,
-            series: self.series,
+            series,
+            ..self.trace_without_series(m, end)
         }
     }
 }
