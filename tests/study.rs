@@ -4,7 +4,7 @@
 use std::sync::atomic::AtomicBool;
 
 use serde_json::json;
-use tilth::sim::calibrate::DEPTH_TOLERANCE_M;
+use tilth::sim::calibrate::{DEPTH_TOLERANCE_M, GAIN_LADDER};
 use tilth::sim::request::{self, SimulateRequest};
 use tilth::sim::{FailureReason, Unobserved};
 use tilth::study::{self, CaseList, StudySpec, paper, report};
@@ -118,6 +118,57 @@ fn calibration_hits_the_depth_and_finds_the_lowest_gain() {
             c.calibration.effort
         );
     }
+}
+
+/// A robot that only crawls (FWD1 on clayey loam "is unable to move at all") fails at every
+/// gain: the search probes the top of the ladder alone, and the full run goes on from where
+/// that probe stopped, with the numbers of a fresh run at that gain and set depth.
+#[test]
+fn a_robot_that_does_not_get_going_is_probed_once_at_the_top_of_the_ladder() {
+    let r = case("fwd1", "clayey_loam", 0.05, 8.0).validate().unwrap();
+    let c = request::execute(&r, &mut Unobserved).unwrap();
+    let top = GAIN_LADDER[GAIN_LADDER.len() - 1];
+    assert_eq!(c.outcome.failure_reason(), Some(FailureReason::DidNotMove));
+    let search = c.calibration.gain.unwrap();
+    assert!(!search.succeeded);
+    assert_eq!((search.p_gain, c.outcome.p_gain), (top, top));
+    // The depth probe, the settling, one gain probe and the full run.
+    assert_eq!(c.calibration.effort.runs, 4, "{:?}", c.calibration.effort);
+    // The full run re-simulates neither the probe's stretch nor the settling: all four runs
+    // together cover less than twice the full run (a gain probe before the full run from the
+    // settling made it about 2.3 times).
+    assert!(
+        c.calibration.effort.simulated_s < 2.0 * c.outcome.simulated_time_s,
+        "{:?} for a run of {} s",
+        c.calibration.effort,
+        c.outcome.simulated_time_s
+    );
+    let mut fixed = case("fwd1", "clayey_loam", 0.05, 8.0);
+    fixed.target_depth_m = None;
+    fixed.p_gain = Some(request::GainChoice::Fixed(top));
+    fixed.scenario.implement = Some(tilth::sim::spec::PartSpec::Patch(
+        tilth::sim::scenario::ImplementPatch {
+            set_depth_m: Some(c.calibration.set_depth_m),
+            ..Default::default()
+        },
+    ));
+    // The fresh run's model is built from the set depth rather than moved to it: the same to
+    // round-off.
+    let fresh = request::execute(&fixed.validate().unwrap(), &mut Unobserved).unwrap();
+    assert_eq!(fresh.outcome.simulated_time_s, c.outcome.simulated_time_s);
+    assert_eq!(fresh.outcome.failure_reason(), c.outcome.failure_reason());
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+    let (a, b) = (
+        fresh.outcome.peak_speed_kmh.unwrap(),
+        c.outcome.peak_speed_kmh.unwrap(),
+    );
+    assert!(near(a, b), "peak speed {a} against {b} km/h");
+    let (a, b) = (
+        fresh.outcome.constant_speed.unwrap(),
+        c.outcome.constant_speed.unwrap(),
+    );
+    assert!(near(a.speed_kmh, b.speed_kmh) && near(a.tine_depth_m, b.tine_depth_m));
+    assert!(near(a.hook_draft_force_n, b.hook_draft_force_n));
 }
 
 #[test]

@@ -14,8 +14,9 @@ use super::run::{self, EarlyStop, Flow, Observer, Probe, Progress, Settled, SimE
 
 /// The gain ladder of the upward search (MODEL §11.3), the last one being the highest gain tried.
 pub const GAIN_LADDER: [f64; 9] = [1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0, 30.0];
-/// Where the gain search starts on the ladder.
-const DEFAULT_START_GAIN: f64 = 10.0;
+/// Where the gain search starts on the ladder: the lowest succeeding gain of most of the paper's
+/// cases lies between 3 and 7.
+const DEFAULT_START_GAIN: f64 = 7.0;
 /// The bisection stops when the highest failing and the lowest succeeding gain are within 10 %.
 const GAIN_RESOLUTION: f64 = 1.1;
 /// The calibrated actual depth must lie this close to the target.
@@ -91,14 +92,14 @@ pub struct Calibration {
 
 /// One depth probe at `first_guess` and one corrected step: actual depth grows with set depth
 /// at a slope of about [`DEPTH_SLOPE`], so the step lands close to the target; the full run
-/// that follows checks it.
+/// that follows checks it. Also tells whether the robot got going in the probe.
 fn calibrate_depth(
     m: &mut Model,
     target_m: f64,
     first_guess: f64,
     effort: &mut Effort,
     observer: &mut Tracker,
-) -> Result<DepthCalibration, SimError> {
+) -> Result<(DepthCalibration, bool), SimError> {
     let stop = EarlyStop {
         after_constant_s: Some(DEPTH_WINDOW_S),
         ..Default::default()
@@ -113,17 +114,19 @@ fn calibrate_depth(
         Some(d) => first_guess + (target_m - d) / DEPTH_SLOPE,
         None => first_guess,
     };
-    Ok(DepthCalibration {
+    let calibration = DepthCalibration {
         target_depth_m: target_m,
         set_depth_m: set,
         probed_depth_m: probed,
         converged: false,
-    })
+    };
+    Ok((calibration, p.got_going))
 }
 
 /// A gain probe: does the run reach 98 % of the target before the deceleration? Resumes the
-/// settled state when it holds for any gain, and then returns the run paused where it reached
-/// the target, for the full run at this gain to resume.
+/// settled state when it holds for any gain, and then returns the run paused where the probe
+/// stopped (where it reached the target, or where failure was decided), for the full run at
+/// this gain to resume.
 fn gain_probe(
     m: &mut Model,
     p_gain: f64,
@@ -161,8 +164,10 @@ fn gain_probe(
 /// at `start`, walking the ladder down while the runs succeed or up while they fail, and then
 /// bisecting between the highest failing and the lowest succeeding gain.
 ///
-/// Also returns the run of the last succeeding probe paused where it reached the target (that
-/// of the gain found, which is always the last to succeed), when there is one.
+/// Also returns the run of the probe at the gain found, paused where the probe stopped, when
+/// there is one: when some gain succeeds, that of the last succeeding probe (the gain found is
+/// always the last to succeed); when none does, that of the last probe (the gain reported is
+/// that of the last probe when it was the highest of the ladder).
 fn search_gain(
     m: &mut Model,
     start: f64,
@@ -170,7 +175,7 @@ fn search_gain(
     effort: &mut Effort,
     observer: &mut Tracker,
 ) -> Result<(GainSearch, Option<Settled>), SimError> {
-    let mut last_success = None;
+    let (mut last_success, mut last_probe) = (None, None);
     let search = search_gain_with(
         m,
         start,
@@ -179,13 +184,19 @@ fn search_gain(
             let ok = p.time_to_target_s.is_some();
             if ok {
                 last_success = paused;
+            } else {
+                last_probe = paused;
             }
             Ok((ok, p.failure_reason))
         },
         effort,
     )?;
-    // The paused run belongs to the gain found only if that gain succeeded last.
-    let paused = last_success.filter(|_| search.succeeded);
+    // The caller resumes the paused run only at the gain it was probed with (`Settled::fits`).
+    let paused = if search.succeeded {
+        last_success
+    } else {
+        last_probe
+    };
     Ok((search, paused))
 }
 
@@ -296,10 +307,18 @@ pub fn calibrate_model(
     if let GainChoice::Fixed(g) = gain {
         m.p_gain = g;
     }
+    // Where the gain search starts. A robot that only crawled in the depth probe (at nearly
+    // the same depth) most likely does at every gain: the search then starts at the top of the
+    // ladder, whose probe the full run goes on from.
+    let mut start = DEFAULT_START_GAIN;
     if let DepthChoice::Target(t) = depth {
-        let d = calibrate_depth(&mut m, t, t - FIRST_DEPTH_OFFSET_M, &mut effort, observer)?;
+        let (d, got_going) =
+            calibrate_depth(&mut m, t, t - FIRST_DEPTH_OFFSET_M, &mut effort, observer)?;
         m.set_tine_depth(d.set_depth_m);
         depth_result = Some(d);
+        if !got_going {
+            start = GAIN_LADDER[GAIN_LADDER.len() - 1];
+        }
     }
     let mut outcome;
     let mut round = 0;
@@ -313,13 +332,18 @@ pub fn calibrate_model(
         } else {
             observer.begin_full_run(round, true);
         }
+        // The search's first probe is at `start`: settled at that gain, it resumes the settled
+        // state even when the robot creeps forward (and the controller acts) while settling.
+        let start = gain_result.map_or(start, |g| g.p_gain);
+        if gain == GainChoice::AUTO {
+            m.p_gain = start;
+        }
         let settled = Settled::new(&m, channels, observer)?;
         if let Some(s) = &settled {
             effort.add(s.simulated_s(&m));
         }
         let mut paused = None;
         if gain == GainChoice::AUTO {
-            let start = gain_result.map_or(DEFAULT_START_GAIN, |g| g.p_gain);
             let (g, p) = search_gain(&mut m, start, settled.as_ref(), &mut effort, observer)?;
             m.p_gain = g.p_gain;
             gain_result = Some(g);

@@ -620,13 +620,10 @@ fn derivatives_and_axles(
 
 const SPINS: [usize; 3] = [ix::SPIN_FRONT, ix::SPIN_REAR, ix::SPIN_HARROW];
 
+/// y + dt·k, built in place (a copy of `y` first would be a call to memcpy).
 #[inline]
 fn stage(y: &State, k: &State, dt: f64) -> State {
-    let mut s = *y;
-    for i in 0..ix::LEN {
-        s[i] += dt * k[i];
-    }
-    s
+    std::array::from_fn(|i| y[i] + dt * k[i])
 }
 
 /// One ode3 (Bogacki–Shampine) step with the held quantities (MODEL §2.3).
@@ -653,10 +650,9 @@ pub fn ode3_and_axles(
     let (k1, axles) = derivatives_and_axles(m, t, y, held, hints);
     let k2 = derivatives_from(m, t + 0.5 * h, &stage(y, &k1, 0.5 * h), held, hints);
     let k3 = derivatives_from(m, t + 0.75 * h, &stage(y, &k2, 0.75 * h), held, hints);
-    let mut out = *y;
-    for i in 0..ix::LEN {
-        out[i] += h * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
-    }
+    let mut out: State = std::array::from_fn(|i| {
+        y[i] + h * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i])
+    });
     for i in SPINS {
         out[i] = out[i].max(0.0);
     }

@@ -243,6 +243,9 @@ pub struct Probe {
     /// Why the target was not reached, when that is decided (None if it was, or if the run was
     /// stopped before it could be decided).
     pub failure_reason: Option<FailureReason>,
+    /// Whether the robot got faster than a crawl in the main cycle (the speed below which a
+    /// failed run counts as not having moved, MODEL §11.3).
+    pub got_going: bool,
     pub simulated_time_s: f64,
 }
 
@@ -303,6 +306,7 @@ fn probe_of(m: &Model, stop: EarlyStop, trace: Trace) -> Probe {
         time_to_target_s,
         constant_speed,
         failure_reason,
+        got_going: trace.peak_speed.unwrap_or(0.0) >= did_not_move_speed(m),
         simulated_time_s,
     }
 }
@@ -470,7 +474,9 @@ impl Runner {
             let k = self.k;
             let t = k as f64 * h;
             let y = self.y;
-            let d = match engine::discrete_step(m, t, &y, &mut self.terrain, &mut self.cycle) {
+            // Borrowed where it lies: moving it out of the `Result` would copy it.
+            let step = engine::discrete_step(m, t, &y, &mut self.terrain, &mut self.cycle);
+            let d = match &step {
                 Ok(d) => d,
                 Err(StepError::OffGrid(e)) => return Ok(Some(End::OffGrid(e.to_string()))),
                 Err(StepError::Singular) => return Ok(Some(End::NonFinite)),
@@ -683,9 +689,10 @@ pub fn run_settled(
     ))
 }
 
-/// [`probe_settled`], also returning the run paused where the probe stopped when it stopped on
-/// reaching the target (`stop.at_target`): a full run at the same gain resumes that (with
-/// identical numbers, see [`run_settled`]) instead of simulating the stretch again.
+/// [`probe_settled`], also returning the run paused where the probe stopped when one of the
+/// conditions of `stop` stopped it (not the end of the run itself): a full run at the same gain
+/// resumes that (with identical numbers, see [`run_settled`]) instead of simulating the stretch
+/// again.
 pub fn probe_settled_paused(
     m: &Model,
     settled: &Settled,
@@ -700,9 +707,9 @@ pub fn probe_settled_paused(
     let end = r
         .run(m, stop, None, observer)?
         .expect("runs until a stop condition");
-    let reached = end == End::Early && stop.at_target && r.time_to_target.is_some();
+    let stopped_early = end == End::Early;
     let probe = probe_of(m, stop, r.trace_without_series(m, end));
-    let paused = reached.then(|| {
+    let paused = stopped_early.then(|| {
         // What only the early stop set: a full run goes on from here.
         r.stop_before_next = false;
         r.out_of_reach = false;
