@@ -131,6 +131,7 @@ fn gain_probe(
     m: &mut Model,
     p_gain: f64,
     settled: Option<&Settled>,
+    channels: &ChannelSet,
     effort: &mut Effort,
     observer: &mut Tracker,
 ) -> Result<(Probe, Option<Settled>), SimError> {
@@ -148,10 +149,11 @@ fn gain_probe(
             effort.add(p.simulated_time_s - s.simulated_s(m));
             (p, paused)
         }
+        // The settling depended on its gain (the robot crept while settling): from the start.
         None => {
-            let p = run::probe_model(m, stop, observer)?;
+            let (p, paused) = run::probe_model_paused(m, channels, stop, observer)?;
             effort.add(p.simulated_time_s);
-            (p, None)
+            (p, paused)
         }
     };
     Ok(p)
@@ -172,6 +174,7 @@ fn search_gain(
     m: &mut Model,
     start: f64,
     settled: Option<&Settled>,
+    channels: &ChannelSet,
     effort: &mut Effort,
     observer: &mut Tracker,
 ) -> Result<(GainSearch, Option<Settled>), SimError> {
@@ -180,7 +183,7 @@ fn search_gain(
         m,
         start,
         &mut |m: &mut Model, g: f64, effort: &mut Effort| {
-            let (p, paused) = gain_probe(m, g, settled, effort, observer)?;
+            let (p, paused) = gain_probe(m, g, settled, channels, effort, observer)?;
             let ok = p.time_to_target_s.is_some();
             if ok {
                 last_success = paused;
@@ -344,7 +347,14 @@ pub fn calibrate_model(
         }
         let mut paused = None;
         if gain == GainChoice::AUTO {
-            let (g, p) = search_gain(&mut m, start, settled.as_ref(), &mut effort, observer)?;
+            let (g, p) = search_gain(
+                &mut m,
+                start,
+                settled.as_ref(),
+                channels,
+                &mut effort,
+                observer,
+            )?;
             m.p_gain = g.p_gain;
             gain_result = Some(g);
             paused = p;

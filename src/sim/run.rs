@@ -703,7 +703,27 @@ pub fn probe_settled_paused(
         settled.fits(m),
         "a settled state is resumed with the gain it settled with"
     );
-    let mut r = settled.runner.clone();
+    probe_paused(m, settled.runner.clone(), stop, observer)
+}
+
+/// [`probe_model`], recording `channels` of the series, also returning the run paused where the
+/// probe stopped, as [`probe_settled_paused`] does.
+pub fn probe_model_paused(
+    m: &Model,
+    channels: &ChannelSet,
+    stop: EarlyStop,
+    observer: &mut dyn Observer,
+) -> Result<(Probe, Option<Settled>), SimError> {
+    probe_paused(m, Runner::new(m, channels), stop, observer)
+}
+
+/// The probe of [`probe_settled_paused`] and [`probe_model_paused`] from the runner `r`.
+fn probe_paused(
+    m: &Model,
+    mut r: Runner,
+    stop: EarlyStop,
+    observer: &mut dyn Observer,
+) -> Result<(Probe, Option<Settled>), SimError> {
     let end = r
         .run(m, stop, None, observer)?
         .expect("runs until a stop condition");
