@@ -279,7 +279,7 @@ fn resuming_a_settled_state_changes_nothing() {
             "the settling commanded nothing, so it fits every gain"
         );
         let fresh = run_model(&m, &mut Unobserved).unwrap();
-        let resumed = run_settled(&m, &settled, &mut Unobserved).unwrap();
+        let resumed = run_settled(&m, settled.clone(), &mut Unobserved).unwrap();
         assert_eq!(
             serde_json::to_string(&fresh).unwrap(),
             serde_json::to_string(&resumed).unwrap(),

@@ -168,8 +168,8 @@ fn gain_probe(
 ///
 /// Also returns the run of the probe at the gain found, paused where the probe stopped, when
 /// there is one: when some gain succeeds, that of the last succeeding probe (the gain found is
-/// always the last to succeed); when none does, that of the last probe (the gain reported is
-/// that of the last probe when it was the highest of the ladder).
+/// always the last to succeed); when none does, that of the probe at the top of the ladder,
+/// the gain then reported.
 fn search_gain(
     m: &mut Model,
     start: f64,
@@ -187,7 +187,8 @@ fn search_gain(
             let ok = p.time_to_target_s.is_some();
             if ok {
                 last_success = paused;
-            } else {
+            } else if g == GAIN_LADDER[GAIN_LADDER.len() - 1] {
+                // A failure only the gain a failed search reports can use: kept only then.
                 last_probe = paused;
             }
             Ok((ok, p.failure_reason))
@@ -363,16 +364,15 @@ pub fn calibrate_model(
             observer.begin_full_run(round, last_round);
         }
         // The full run goes on from the probe of its gain if there is one, else from the
-        // settling.
-        let resumed = [paused.as_ref(), settled.as_ref()]
-            .into_iter()
-            .flatten()
-            .find(|s| s.fits(&m));
+        // settling; it takes that state over, and the other is dropped (a new round settles
+        // again).
+        let resumed = [paused, settled].into_iter().flatten().find(|s| s.fits(&m));
+        let resumed_s = resumed.as_ref().map_or(0.0, |s| s.simulated_s(&m));
         let o = match resumed {
             Some(s) => run::run_settled(&m, s, observer)?,
             None => run::run_model_recording(&m, channels, observer)?,
         };
-        effort.add(o.simulated_time_s - resumed.map_or(0.0, |s| s.simulated_s(&m)));
+        effort.add(o.simulated_time_s - resumed_s);
         let correction = match (depth, &o.constant_speed) {
             (DepthChoice::Target(t), Some(c)) if o.success => Some(t - c.tine_depth_m),
             _ => None,

@@ -659,13 +659,14 @@ impl Settled {
         self.gain.is_none_or(|g| g == m.p_gain)
     }
 
+    /// Runs on from the settled state, which the run takes over.
     fn resume(
-        &self,
+        self,
         m: &Model,
         stop: EarlyStop,
         observer: &mut dyn Observer,
     ) -> Result<Trace, SimError> {
-        let mut r = self.runner.clone();
+        let mut r = self.runner;
         let end = r
             .run(m, stop, None, observer)?
             .expect("runs until a stop condition");
@@ -673,10 +674,11 @@ impl Settled {
     }
 }
 
-/// [`run_model`] from a settled state (identical numbers when `settled.fits(m)`).
+/// [`run_model`] from a settled state (identical numbers when `settled.fits(m)`), which the run
+/// takes over (clone it to resume it again).
 pub fn run_settled(
     m: &Model,
-    settled: &Settled,
+    settled: Settled,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, SimError> {
     assert!(
@@ -752,7 +754,7 @@ pub fn probe_settled(
         settled.fits(m),
         "a settled state is resumed with the gain it settled with"
     );
-    let trace = settled.resume(m, stop, observer)?;
+    let trace = settled.clone().resume(m, stop, observer)?;
     Ok(probe_of(m, stop, trace))
 }
 
