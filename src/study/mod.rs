@@ -9,9 +9,8 @@ pub mod paper;
 pub mod report;
 
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::sim::calibrate::{DepthCalibration, Effort, GainSearch};
@@ -394,25 +393,35 @@ pub fn run(
             .total_cmp(&cases[b].request.scenario().cycle.speed_kmh)
     });
     let invalid: Mutex<Option<ValidationErrors>> = Mutex::new(None);
-    let finished: Vec<CaseResult> = order
-        .par_iter()
-        .filter_map(|&i| {
-            if cancel.load(Ordering::Relaxed) {
-                return None;
+    let finished: Mutex<Vec<CaseResult>> = Mutex::new(Vec::with_capacity(cases.len()));
+    // A queue: each thread of the pool takes the next case in `order` as soon as it is free,
+    // so the slowest cases go first and the last ones to finish are short.
+    let next = AtomicUsize::new(0);
+    let worker = || {
+        loop {
+            let k = next.fetch_add(1, Ordering::Relaxed);
+            if k >= order.len() || cancel.load(Ordering::Relaxed) {
+                return;
             }
+            let i = order[k];
             match run_case(i, &cases[i], cancel) {
                 Ok(r) => {
                     on_result(i, &r);
-                    Some(r)
+                    finished.lock().expect("not poisoned").push(r);
                 }
-                Err(SimError::Cancelled) => None,
+                Err(SimError::Cancelled) => {}
                 Err(SimError::Invalid(e)) => {
                     invalid.lock().expect("not poisoned").get_or_insert(e);
-                    None
                 }
             }
-        })
-        .collect();
+        }
+    };
+    rayon::scope(|s| {
+        for _ in 0..rayon::current_num_threads() {
+            s.spawn(|_| worker());
+        }
+    });
+    let finished = finished.into_inner().expect("not poisoned");
     if let Some(e) = invalid.into_inner().expect("not poisoned") {
         return Err(StudyError::Invalid(e));
     }
