@@ -188,7 +188,8 @@ fn search_gain(
             if ok {
                 last_success = paused;
             } else if g == GAIN_LADDER[GAIN_LADDER.len() - 1] {
-                // A failure only the gain a failed search reports can use: kept only then.
+                // Of the failed probes only that at the top of the ladder, the gain a failed
+                // search reports, can be resumed: the others are dropped at once.
                 last_probe = paused;
             }
             Ok((ok, p.failure_reason))
@@ -279,8 +280,9 @@ fn search_gain_with(
 /// and actual depth (a near-unit slope, so one corrected step lands within a millimetre or
 /// so); the gain is searched at that depth; the full run's actual depth is the check, and if
 /// the gain moved it out of the tolerance the depth is corrected from that run and the gain
-/// searched again (at most twice). Every gain probe and the full run resume one settled state
-/// per depth (see [`Settled`]).
+/// searched again (at most twice). Every gain probe resumes one settled state per depth when
+/// the settling did not depend on the gain (see [`Settled`]), and the full run resumes the
+/// probe of its gain.
 pub fn calibrate(
     request: &ValidRequest,
     observer: &mut dyn Observer,

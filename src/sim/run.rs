@@ -618,10 +618,11 @@ fn run_loop(m: &Model, stop: EarlyStop, observer: &mut dyn Observer) -> Result<T
     Ok(r.trace(m, end))
 }
 
-/// A run paused at the end of the settling phase (MODEL §2.6), to be resumed any number of
-/// times (or, from [`probe_settled_paused`], where a probe reached the target). While the reference speed is zero the controller commands nothing as long as the robot
-/// does not creep forward; then the settled state does not depend on the P gain, and one
-/// settling serves every gain of a search.
+/// A run paused at the end of the settling phase (MODEL §2.6), or (from
+/// [`probe_settled_paused`] and [`probe_model_paused`]) where a probe stopped, to be resumed
+/// (clone it to resume it more than once). While the reference speed is zero the controller
+/// commands nothing as long as the robot does not creep forward; then the settled state does
+/// not depend on the P gain, and one settling serves every gain of a search.
 #[derive(Clone)]
 pub struct Settled {
     runner: Runner,

@@ -392,10 +392,13 @@ pub fn run(
             .speed_kmh
             .total_cmp(&cases[b].request.scenario().cycle.speed_kmh)
     });
+    // Results and the first invalid case arrive from every thread in any order: mutexes, each
+    // held only for one push.
     let invalid: Mutex<Option<ValidationErrors>> = Mutex::new(None);
     let finished: Mutex<Vec<CaseResult>> = Mutex::new(Vec::with_capacity(cases.len()));
     // A queue: each thread of the pool takes the next case in `order` as soon as it is free,
-    // so the slowest cases go first and the last ones to finish are short.
+    // so the slowest cases go first and the last ones to finish are short (rayon's halving of
+    // the list left one thread with a long tail). The counter is the queue's only state.
     let next = AtomicUsize::new(0);
     let worker = || {
         loop {
