@@ -7,19 +7,19 @@ use tilth::sim::request::{self, MODEL_VERSION, SimulateRequest};
 use tilth::sim::{Outcome, Unobserved};
 
 /// The model version the numbers below belong to.
-const PINNED_VERSION: &str = "2026.12.4";
+const PINNED_VERSION: &str = "2026.12.5";
 
 /// (case, Wh/km or, for a failure, its simulated time [s], mean tine depth [m]).
 const PINNED: [(&str, f64, f64); 3] = [
     (
         "rwd2 clayey 0.074 m 8 km/h",
-        634.7181902664723,
+        634.7181902664721,
         0.10997687977437015,
     ),
     (
         "awd sandy 0.114 m 10 km/h trapezoid",
-        644.9746895763652,
-        0.14556578546635898,
+        644.9746895763656,
+        0.145565785466359,
     ),
     ("fwd1 clayey 0.074 m 8 km/h", 80.37, 0.1086778489657122),
 ];

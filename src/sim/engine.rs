@@ -356,7 +356,7 @@ pub fn discrete_step(
                 vt,
                 p.angle_sin_cos,
             );
-            let gate = (10.0 * vt).tanh();
+            let gate = super::fastmath::tanh(10.0 * vt);
             fx = -gate * f.x;
             fz = -gate * f.z;
         }

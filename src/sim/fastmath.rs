@@ -1,4 +1,4 @@
-//! sin/cos, exp and ln as short polynomials, for the quadrature nodes of the contact integrals
+//! sin/cos, exp and ln as short polynomials (and tanh from exp), for the quadrature nodes of the contact integrals
 //! (MODEL §4.5–4.8), which need some forty of them per tire and step. Each is a near-minimax
 //! polynomial (a Chebyshev fit, after a range reduction for exp and ln; the coefficients and the
 //! fits' errors are printed by `tools/fastmath_coefficients.py`), good to a unit or two in the
@@ -206,6 +206,18 @@ pub fn ln(x: f64) -> f64 {
     }
 }
 
+/// tanh x. For |x| ≥ 0.55 as 1 − 2/(e^(2|x|) + 1) with the sign of x (the result is then above
+/// 0.5, so the subtraction loses nothing); below that, and for NaN, the standard library's.
+#[inline(always)]
+pub fn tanh(x: f64) -> f64 {
+    let a = x.abs();
+    if a >= 0.55 {
+        (1.0 - 2.0 / (exp(2.0 * a) + 1.0)).copysign(x)
+    } else {
+        x.tanh()
+    }
+}
+
 /// sin and cos of every element of `x`.
 #[inline(always)]
 pub fn sin_cos_each<const FUSED: bool, const N: usize>(
@@ -317,6 +329,20 @@ mod tests {
             );
         }
         sin_cos_each::<true, 2>(&[0.3, 2.0], &mut [0.0; 2], &mut [0.0; 2]);
+    }
+
+    #[test]
+    fn tanh_is_within_two_ulps_of_the_standard_library() {
+        let mut worst: f64 = 0.0;
+        for x in points(-30.0, 30.0, 200_000).chain(points(0.5, 3.0, 100_000)) {
+            worst = worst.max(ulps(tanh(x), x.tanh()));
+        }
+        assert!(worst <= 2.0, "{worst}");
+        assert_eq!(tanh(0.0), 0.0);
+        assert_eq!(tanh(800.0), 1.0);
+        assert_eq!(tanh(-800.0), -1.0);
+        assert_eq!(tanh(f64::INFINITY), 1.0);
+        assert!(tanh(f64::NAN).is_nan());
     }
 
     /// `each` on the one-element block [x], with and without fused multiply–adds.

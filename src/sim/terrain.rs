@@ -55,6 +55,15 @@ fn pass_cell(virgin: &Cell, height_m: f64, slip: f64, passes: f64, k: &Multipass
     }
 }
 
+/// sum += times·c, field by field (height, unit weight, cohesion, shear modulus).
+#[inline(always)]
+fn add(sum: &mut [f64; 4], c: &Cell, times: f64) {
+    sum[0] += times * c.height_m;
+    sum[1] += times * c.unit_weight_n_m3;
+    sum[2] += times * c.cohesion_pa;
+    sum[3] += times * c.shear_modulus_m;
+}
+
 fn lerp(a: &Cell, b: &Cell, t: f64) -> Cell {
     let f = |x: f64, y: f64| x + t * (y - x);
     Cell {
@@ -158,33 +167,32 @@ impl GroundGrid {
     }
 
     fn mean(&self, lo: usize, hi: usize) -> Cell {
-        let n = (hi + 1 - lo) as f64;
+        let n = hi + 1 - lo;
         let stored = &self.cells[lo.min(self.cells.len())..(hi + 1).min(self.cells.len())];
-        let beyond = (hi + 1 - lo) - stored.len();
-        let mut sum = Cell {
-            height_m: 0.0,
-            unit_weight_n_m3: 0.0,
-            cohesion_pa: 0.0,
-            shear_modulus_m: 0.0,
-        };
-        // The stored points, then the virgin ones after them: the same sum, in the same order.
-        let mut add = |c: &Cell| {
-            sum.height_m += c.height_m;
-            sum.unit_weight_n_m3 += c.unit_weight_n_m3;
-            sum.cohesion_pa += c.cohesion_pa;
-            sum.shear_modulus_m += c.shear_modulus_m;
-        };
-        for c in stored {
-            add(c);
+        let beyond = n - stored.len();
+        // Four running sums, point j into sum j mod 4: the additions of one sum then wait on
+        // each other a quarter as long as in one sum over all (a rear-tire mean spans 64 points).
+        let mut sums = [[0.0; 4]; 4];
+        let chunks = stored.chunks_exact(4);
+        let rest = chunks.remainder();
+        for chunk in chunks {
+            for (sum, c) in sums.iter_mut().zip(chunk) {
+                add(sum, c, 1.0);
+            }
         }
-        for _ in 0..beyond {
-            add(&self.virgin);
+        for (sum, c) in sums.iter_mut().zip(rest) {
+            add(sum, c, 1.0);
         }
+        // The virgin points after the stored ones.
+        add(&mut sums[0], &self.virgin, beyond as f64);
+        let [a, b, c, d] = sums;
+        let total: [f64; 4] = std::array::from_fn(|k| (a[k] + b[k]) + (c[k] + d[k]));
+        let n = n as f64;
         Cell {
-            height_m: sum.height_m / n,
-            unit_weight_n_m3: sum.unit_weight_n_m3 / n,
-            cohesion_pa: sum.cohesion_pa / n,
-            shear_modulus_m: sum.shear_modulus_m / n,
+            height_m: total[0] / n,
+            unit_weight_n_m3: total[1] / n,
+            cohesion_pa: total[2] / n,
+            shear_modulus_m: total[3] / n,
         }
     }
 

@@ -1047,13 +1047,13 @@ pub fn apply_low_speed_rules(
     }
     // R4
     if low_speed_factor {
-        let factor = (20.0 * speed).tanh().abs();
+        let factor = fastmath::tanh(20.0 * speed).abs();
         f.f_sigma_x *= factor;
         f.f_tau_x *= factor;
     }
     // R5: rear wheel at standstill.
     if instance == TireInstance::Rear && (0.0..0.1 / 3.6).contains(&speed) && spin <= 0.0 {
-        f.f_tau_x = -10.0 * (50.0 * speed).tanh();
+        f.f_tau_x = -10.0 * fastmath::tanh(50.0 * speed);
         f.f_sigma_x = 0.0;
     }
 }
