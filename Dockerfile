@@ -2,6 +2,8 @@
 # `docker run -p 8080:8080 -v tilth-data:/data tilth`.
 FROM rust:1.95-slim-bookworm AS build
 WORKDIR /src
+# .cargo/config.toml (x86-64-v3) is left out: the image is built for the x86-64 baseline, so that
+# it runs on any x86-64 host.
 COPY Cargo.toml Cargo.lock ./
 COPY src src
 COPY migrations migrations

@@ -418,84 +418,94 @@ impl Profile {
     /// Gauss–Legendre over the front-side panel [lower, upper] ⊆ [ϑ_m, ϑ_e] and over its rear
     /// image (the rear nodes are the images of the front ones, so both share σ). `singular`: the
     /// panel ends at ϑ_e and uses ϑ = upper − Δ·u² (dϑ = 2Δ·u du), which removes the
-    /// (cos ϑ − cos ϑ_e)^n endpoint singularity of both stress branches.
+    /// (cos ϑ − cos ϑ_e)^n endpoint singularity of both stress branches. `M` lanes per block
+    /// laid out as `layout` says, `S` lanes of σ.
     #[inline(always)]
-    #[allow(clippy::needless_range_loop)] // parallel arrays read clearest by index
-    fn panel<const FUSED: bool>(
+    #[allow(clippy::needless_range_loop, clippy::too_many_arguments)] // parallel arrays by index
+    fn panel<const FUSED: bool, const M: usize, const S: usize>(
         &self,
-        blocks: &[NodeBlock],
+        blocks: &[NodeBlock<M>],
+        layout: &Layout<M, S>,
         lower: f64,
         upper: f64,
         singular: bool,
-        sums: &mut LaneSums,
+        sums: &mut LaneSums<M>,
         soil: &ContactSoil,
     ) {
         let width = upper - lower;
-        // Rear width per front width: the rear region maps linearly onto the front one.
+        // Rear width per front width: the rear region maps linearly onto the front one
+        // (MODEL §4.6), ϑ_rear = ϑ_b + (ϑ_e − ϑ_front)·ratio.
         let ratio = (self.theta_m - self.exit_angle) / (self.entry_angle - self.theta_m);
         let inv_k = 1.0 / soil.shear_modulus_m;
         let level = -soil.shear_modulus_m * std::f64::consts::LN_2;
+        // ϑ = start + step·g and weight = scale·h on each side, with g, h of the block's lanes:
+        // (u, w) in ϑ itself, (u², 2u·w) in the singular panel.
+        let (front_start, front_step) = if singular {
+            (upper, -width)
+        } else {
+            (lower, width)
+        };
+        let rear_start = self.exit_angle + (self.entry_angle - front_start) * ratio;
+        let rear_step = -front_step * ratio;
+        let rear_scale = width * ratio;
         for block in blocks {
-            let (u, w) = (&block.u, &block.w);
-            // Lanes 0..LANES are the front nodes, LANES.. their rear images.
-            let mut n = Nodes::default();
-            if singular {
-                for i in 0..LANES {
-                    n.theta[i] = upper - width * u[i] * u[i];
-                    n.weight[i] = w[i] * 2.0 * width * u[i];
-                }
-            } else {
-                for i in 0..LANES {
-                    n.theta[i] = lower + width * u[i];
-                    n.weight[i] = w[i] * width;
-                }
+            let (g, h) = (&block.g, &block.h);
+            let mut n = Nodes::<M>::new();
+            for k in 0..M {
+                (n.theta[k], n.weight[k]) = if layout.rear[k] {
+                    (rear_start + rear_step * g[k], rear_scale * h[k])
+                } else {
+                    (front_start + front_step * g[k], width * h[k])
+                };
             }
-            for i in 0..LANES {
-                n.theta[LANES + i] = self.exit_angle + (self.entry_angle - n.theta[i]) * ratio;
-                n.weight[LANES + i] = n.weight[i] * ratio;
+            fastmath::sin_cos_each::<FUSED, M>(&n.theta, &mut n.sin, &mut n.cos);
+            // σ from the front nodes' cosines; each rear node takes its front node's σ.
+            let mut base = [0.0; S];
+            for i in 0..S {
+                base[i] = n.cos[layout.front_of_sigma[i]] - self.cos_e;
             }
-            fastmath::sin_cos_each::<FUSED, { 2 * LANES }>(&n.theta, &mut n.sin, &mut n.cos);
-            let mut base = [0.0; LANES];
-            for i in 0..LANES {
-                base[i] = n.cos[i] - self.cos_e;
-            }
-            let sigma = self.stresses::<FUSED, LANES>(&base);
+            let sigma_front = self.stresses::<FUSED, S>(&base);
             // e^(−j/k) on each side. No kink lies inside the panel, so where j is below the
             // clamp level at one node of a side, τ = −τ_max at all of them (MODEL §4.8): 4 (any
             // value above 2) gives exactly that τ, and stands in for the exponential, which
             // may be out of range there.
-            let mut decay = [0.0; 2 * LANES];
-            let clamped = [
-                self.shear_front.at(n.theta[0], n.sin[0]) < level,
-                self.shear_rear.at(n.theta[LANES], n.sin[LANES]) < level,
-            ];
-            for i in 0..LANES {
-                decay[i] = -self.shear_front.at(n.theta[i], n.sin[i]) * inv_k;
-                decay[LANES + i] =
-                    -self.shear_rear.at(n.theta[LANES + i], n.sin[LANES + i]) * inv_k;
+            let (f, r) = (layout.first_front, layout.first_rear);
+            let clamped_front = self.shear_front.at(n.theta[f], n.sin[f]) < level;
+            let clamped_rear = self.shear_rear.at(n.theta[r], n.sin[r]) < level;
+            let mut decay = [0.0; M];
+            for k in 0..M {
+                let shear = if layout.rear[k] {
+                    &self.shear_rear
+                } else {
+                    &self.shear_front
+                };
+                decay[k] = -shear.at(n.theta[k], n.sin[k]) * inv_k;
             }
-            if !(clamped[0] && clamped[1]) {
-                fastmath::exp_each::<FUSED, { 2 * LANES }>(&mut decay);
+            if !(clamped_front && clamped_rear) {
+                fastmath::exp_each::<FUSED, M>(&mut decay);
             }
-            for i in 0..2 * LANES {
-                if clamped[i / LANES] {
-                    decay[i] = 4.0;
+            for k in 0..M {
+                let clamped = if layout.rear[k] {
+                    clamped_rear
+                } else {
+                    clamped_front
+                };
+                if clamped {
+                    decay[k] = 4.0;
                 }
             }
             // MODEL §4.8: τ = clamp(τ_max·(1 − e^(−j/k)), −|τ_max|, |τ_max|), τ_max = c + σ·tan φ,
             // summed lane by lane.
-            for side in 0..2 {
-                for i in 0..LANES {
-                    let (j, sigma) = (side * LANES + i, sigma[i]);
-                    let tau_max = soil.cohesion_pa + sigma * self.tan_phi;
-                    let tau = clamp_abs(tau_max * (1.0 - decay[j]), tau_max.abs());
-                    let (weight, sin_t, cos_t) = (n.weight[j], n.sin[j], n.cos[j]);
-                    sums.sigma_cos[j] += weight * sigma * cos_t;
-                    sums.sigma_sin[j] += weight * sigma * sin_t;
-                    sums.tau_sin[j] += weight * tau * sin_t;
-                    sums.tau_cos[j] += weight * tau * cos_t;
-                    sums.tau[j] += weight * tau;
-                }
+            for k in 0..M {
+                let sigma = sigma_front[layout.sigma_of[k]];
+                let tau_max = soil.cohesion_pa + sigma * self.tan_phi;
+                let tau = clamp_abs(tau_max * (1.0 - decay[k]), tau_max.abs());
+                let (weight, sin_t, cos_t) = (n.weight[k], n.sin[k], n.cos[k]);
+                sums.sigma_cos[k] += weight * sigma * cos_t;
+                sums.sigma_sin[k] += weight * sigma * sin_t;
+                sums.tau_sin[k] += weight * tau * sin_t;
+                sums.tau_cos[k] += weight * tau * cos_t;
+                sums.tau[k] += weight * tau;
             }
         }
     }
@@ -543,10 +553,44 @@ impl Profile {
 /// than one node at a time.
 const BLOCK: usize = 12;
 
-/// Gauss nodes per side evaluated together: a whole vector register of four (AVX2), so that each
-/// side of [`Nodes`] is written and read back in whole registers (a read across two writes stalls
-/// the processor). The panel at ϑ_e takes two blocks, the others one.
-const LANES: usize = 4;
+/// How the lanes of a block of Gauss nodes are laid out: which lanes hold rear-region images
+/// (the others front nodes), which front lane each of the `S` lanes of σ is computed from, and
+/// which σ lane each lane uses (a rear image shares its front node's σ).
+struct Layout<const M: usize, const S: usize> {
+    rear: [bool; M],
+    front_of_sigma: [usize; S],
+    sigma_of: [usize; M],
+    /// The first front lane and the first rear lane.
+    first_front: usize,
+    first_rear: usize,
+}
+
+/// Four nodes a side, in two vector registers of four (AVX2): the front nodes, then their
+/// images. Each side is written and read back in whole registers (a read across two writes
+/// stalls the processor).
+const FOUR: Layout<8, 4> = Layout {
+    rear: [false, false, false, false, true, true, true, true],
+    front_of_sigma: [0, 1, 2, 3],
+    sigma_of: [0, 1, 2, 3, 0, 1, 2, 3],
+    first_front: 0,
+    first_rear: 4,
+};
+
+/// Six nodes a side, in three registers: front nodes 0–3, their images, then front nodes 4–5
+/// and their images in the third. σ takes two registers, the second holding nodes 4–5 twice.
+const SIX: Layout<12, 8> = Layout {
+    rear: [
+        false, false, false, false, true, true, true, true, false, false, true, true,
+    ],
+    front_of_sigma: [0, 1, 2, 3, 8, 9, 8, 9],
+    sigma_of: [0, 1, 2, 3, 0, 1, 2, 3, 4, 5, 6, 7],
+    first_front: 0,
+    first_rear: 4,
+};
+
+/// Nodes per side in a block of the panel at ϑ_e and of the other panels.
+const SINGULAR_NODES: usize = 6;
+const INNER_NODES: usize = 4;
 
 /// x clamped to [−limit, limit] (`limit` ≥ 0), as `f64::clamp` but without its check of the
 /// bounds, which keeps a loop of these in vector instructions.
@@ -561,39 +605,59 @@ fn clamp_abs(x: f64, limit: f64) -> f64 {
     }
 }
 
-/// The nodes of a Gauss panel, front side in lanes 0..LANES and the rear images in the rest:
-/// angle ϑ, weight, sin ϑ and cos ϑ.
-#[derive(Default)]
-struct Nodes {
-    theta: [f64; 2 * LANES],
-    weight: [f64; 2 * LANES],
-    sin: [f64; 2 * LANES],
-    cos: [f64; 2 * LANES],
+/// The nodes of one block of a Gauss panel, laid out as its [`Layout`] says: angle ϑ, weight,
+/// sin ϑ and cos ϑ.
+struct Nodes<const M: usize> {
+    theta: [f64; M],
+    weight: [f64; M],
+    sin: [f64; M],
+    cos: [f64; M],
+}
+
+impl<const M: usize> Nodes<M> {
+    #[inline(always)]
+    fn new() -> Self {
+        Nodes {
+            theta: [0.0; M],
+            weight: [0.0; M],
+            sin: [0.0; M],
+            cos: [0.0; M],
+        }
+    }
 }
 
 /// The five integrals of MODEL §4.8 (without the w·R factors) as one running sum per lane of
 /// [`Nodes`], which keeps their additions independent of each other (and in vector registers);
-/// [`LaneSums::total`] adds the lanes up.
-#[derive(Default)]
-struct LaneSums {
-    sigma_cos: [f64; 2 * LANES],
-    sigma_sin: [f64; 2 * LANES],
-    tau_sin: [f64; 2 * LANES],
-    tau_cos: [f64; 2 * LANES],
-    tau: [f64; 2 * LANES],
+/// [`LaneSums::add_to`] adds the lanes up.
+struct LaneSums<const M: usize> {
+    sigma_cos: [f64; M],
+    sigma_sin: [f64; M],
+    tau_sin: [f64; M],
+    tau_cos: [f64; M],
+    tau: [f64; M],
 }
 
-impl LaneSums {
+impl<const M: usize> LaneSums<M> {
     #[inline(always)]
-    fn total(&self) -> Sums {
-        let add = |lanes: &[f64; 2 * LANES]| lanes.iter().sum();
-        Sums {
-            sigma_cos: add(&self.sigma_cos),
-            sigma_sin: add(&self.sigma_sin),
-            tau_sin: add(&self.tau_sin),
-            tau_cos: add(&self.tau_cos),
-            tau: add(&self.tau),
+    fn new() -> Self {
+        LaneSums {
+            sigma_cos: [0.0; M],
+            sigma_sin: [0.0; M],
+            tau_sin: [0.0; M],
+            tau_cos: [0.0; M],
+            tau: [0.0; M],
         }
+    }
+
+    /// The lanes added up, onto `sums`.
+    #[inline(always)]
+    fn add_to(&self, sums: &mut Sums) {
+        let add = |lanes: &[f64; M]| -> f64 { lanes.iter().sum() };
+        sums.sigma_cos += add(&self.sigma_cos);
+        sums.sigma_sin += add(&self.sigma_sin);
+        sums.tau_sin += add(&self.tau_sin);
+        sums.tau_cos += add(&self.tau_cos);
+        sums.tau += add(&self.tau);
     }
 }
 
@@ -690,31 +754,47 @@ pub enum Rule {
     /// the (cos ϑ − cos ϑ_e)^n endpoint singularity of both stress branches; `inner` in the
     /// other panels, in ϑ itself. Each rear panel is the image of a front one (MODEL §4.6).
     Gauss {
-        nodes: Vec<NodeBlock>,
-        inner: Vec<NodeBlock>,
+        nodes: Vec<NodeBlock<12>>,
+        inner: Vec<NodeBlock<8>>,
     },
 }
 
-/// Up to [`LANES`] Gauss nodes u and weights w on [0, 1], the lanes past the rule's last node
-/// at u = 0 and w = 0 (harmless to every function of the integrand, and adding nothing).
+/// One block of Gauss nodes laid out in `M` lanes as a [`Layout`] says, each lane holding its
+/// node's g and h: ϑ = start + step·g with weight scale·h in its panel (g = u and h = w in ϑ
+/// itself, g = u² and h = 2u·w in the singular panel). Lanes past the rule's last node hold
+/// g = 0 and h = 0 (harmless to every function of the integrand, and adding nothing).
 #[derive(Debug, Clone, PartialEq)]
-pub struct NodeBlock {
-    u: [f64; LANES],
-    w: [f64; LANES],
+pub struct NodeBlock<const M: usize> {
+    g: [f64; M],
+    h: [f64; M],
 }
 
-impl NodeBlock {
-    /// The nodes (u, w) in blocks of [`LANES`].
-    fn blocks(nodes: &[(f64, f64)]) -> Vec<NodeBlock> {
+impl<const M: usize> NodeBlock<M> {
+    /// The nodes (g, h) in blocks of `per_block` a side, laid out as `layout` says.
+    fn blocks<const S: usize>(
+        nodes: &[(f64, f64)],
+        per_block: usize,
+        layout: &Layout<M, S>,
+    ) -> Vec<NodeBlock<M>> {
         nodes
-            .chunks(LANES)
+            .chunks(per_block)
             .map(|chunk| {
                 let mut block = NodeBlock {
-                    u: [0.0; LANES],
-                    w: [0.0; LANES],
+                    g: [0.0; M],
+                    h: [0.0; M],
                 };
-                for (i, &(u, w)) in chunk.iter().enumerate() {
-                    (block.u[i], block.w[i]) = (u, w);
+                // The k-th front lane holds node k; a rear lane, the node of its σ's front lane.
+                let fronts: Vec<usize> = (0..M).filter(|&k| !layout.rear[k]).collect();
+                for k in 0..M {
+                    let front = if layout.rear[k] {
+                        layout.front_of_sigma[layout.sigma_of[k]]
+                    } else {
+                        k
+                    };
+                    let node = fronts.iter().position(|&f| f == front).unwrap();
+                    if let Some(&(g, h)) = chunk.get(node) {
+                        (block.g[k], block.h[k]) = (g, h);
+                    }
                 }
                 block
             })
@@ -736,16 +816,19 @@ impl Rule {
     /// `n` nodes in the panel at ϑ_e, `inner` in the others.
     pub fn gauss_panels(n: usize, inner: usize) -> Rule {
         // Map [−1, 1] to u ∈ [0, 1].
-        let unit = |n| {
-            let nodes: Vec<(f64, f64)> = gauss_legendre(n)
+        let unit = |n| -> Vec<(f64, f64)> {
+            gauss_legendre(n)
                 .into_iter()
                 .map(|(x, w)| (0.5 * (x + 1.0), 0.5 * w))
-                .collect();
-            NodeBlock::blocks(&nodes)
+                .collect()
         };
+        let singular: Vec<(f64, f64)> = unit(n)
+            .into_iter()
+            .map(|(u, w)| (u * u, 2.0 * u * w))
+            .collect();
         Rule::Gauss {
-            nodes: unit(n),
-            inner: unit(inner),
+            nodes: NodeBlock::blocks(&singular, SINGULAR_NODES, &SIX),
+            inner: NodeBlock::blocks(&unit(inner), INNER_NODES, &FOUR),
         }
     }
 }
@@ -966,18 +1049,38 @@ fn contact_kernel<const FUSED: bool>(q: &Query) -> ContactForces {
             }
             // Panels on the front side from ϑ_e down to ϑ_m; the one at ϑ_e uses the u²
             // substitution.
-            let mut lane_sums = LaneSums::default();
+            let mut singular_sums = LaneSums::<12>::new();
+            let mut inner_sums = LaneSums::<8>::new();
             let mut upper = p.entry_angle;
             for i in (0..=n_cuts).rev() {
                 let lower = if i == 0 { p.theta_m } else { cuts[i - 1] };
                 if upper > lower {
-                    let singular = i == n_cuts;
-                    let panel_nodes = if singular { nodes } else { inner };
-                    p.panel::<FUSED>(panel_nodes, lower, upper, singular, &mut lane_sums, soil);
+                    if i == n_cuts {
+                        p.panel::<FUSED, 12, 8>(
+                            nodes,
+                            &SIX,
+                            lower,
+                            upper,
+                            true,
+                            &mut singular_sums,
+                            soil,
+                        );
+                    } else {
+                        p.panel::<FUSED, 8, 4>(
+                            inner,
+                            &FOUR,
+                            lower,
+                            upper,
+                            false,
+                            &mut inner_sums,
+                            soil,
+                        );
+                    }
                 }
                 upper = lower;
             }
-            sums = lane_sums.total();
+            singular_sums.add_to(&mut sums);
+            inner_sums.add_to(&mut sums);
         }
     }
     let wr = width * radius;
