@@ -2,9 +2,9 @@
 //! every case's success flag, Wh/km within 0.01 %, calibrated gain within 10 % and actual tine
 //! depth within 2 mm against `tests/data/paper_wh_per_km.json`, which tilth itself wrote.
 //!
-//! Check: `cargo test --release --test pinned_study -- --ignored`
+//! Check: `cargo test --test pinned_study -- --ignored`
 //! Rewrite the pin after a deliberate model change (and bump MODEL_VERSION):
-//! `TILTH_WRITE_PIN=1 cargo test --release --test pinned_study -- --ignored`
+//! `TILTH_WRITE_PIN=1 cargo test --test pinned_study -- --ignored`
 
 use std::sync::atomic::AtomicBool;
 
@@ -53,7 +53,7 @@ fn run_paper_study() -> Vec<Pinned> {
 }
 
 #[test]
-#[ignore = "runs the whole 120-case study; cargo test --release --test pinned_study -- --ignored"]
+#[ignore = "runs the whole 120-case study; cargo test --test pinned_study -- --ignored"]
 fn paper_study_matches_the_pin() {
     let got = run_paper_study();
     if std::env::var_os("TILTH_WRITE_PIN").is_some() {

@@ -1,4 +1,4 @@
-//! Soak (ignored: `cargo test --release --test soak -- --ignored --nocapture`): the server
+//! Soak (ignored: `cargo test --test soak -- --ignored --nocapture`): the server
 //! binary on loopback takes `TILTH_SOAK_N` (default 2000) submissions, 16 at a time, of 100
 //! distinct short simulations, so most submissions are cache hits of an earlier equal request.
 //! Every submission must be accepted, every distinct request must have exactly one job, and
