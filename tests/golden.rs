@@ -7,18 +7,18 @@ use tilth::sim::request::{self, MODEL_VERSION, SimulateRequest};
 use tilth::sim::{Outcome, Unobserved};
 
 /// The model version the numbers below belong to.
-const PINNED_VERSION: &str = "2026.12.5";
+const PINNED_VERSION: &str = "2026.12.6";
 
 /// (case, Wh/km or, for a failure, its simulated time [s], mean tine depth [m]).
 const PINNED: [(&str, f64, f64); 3] = [
     (
         "rwd2 clayey 0.074 m 8 km/h",
-        634.7181902664721,
+        634.7181902664705,
         0.10997687977437015,
     ),
     (
         "awd sandy 0.114 m 10 km/h trapezoid",
-        644.9746895763656,
+        644.9746895763661,
         0.145565785466359,
     ),
     ("fwd1 clayey 0.074 m 8 km/h", 80.37, 0.1086778489657122),

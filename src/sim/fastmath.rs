@@ -1,5 +1,6 @@
 //! sin/cos, exp and ln as short polynomials (and tanh from exp), for the quadrature nodes of the contact integrals
-//! (MODEL §4.5–4.8), which need some forty of them per tire and step. Each is a near-minimax
+//! (MODEL §4.5–4.8), which need some forty of them per tire and step; acos and atan the same way,
+//! for the entry angle and the angles of maximum stress and of application (MODEL §4.2–4.3, 4.9). Each is a near-minimax
 //! polynomial (a Chebyshev fit, after a range reduction for exp and ln; the coefficients and the
 //! fits' errors are printed by `tools/fastmath_coefficients.py`), good to a unit or two in the
 //! last place (the cosine near ±π/2: in absolute terms; the tests bound the error against the
@@ -8,7 +9,7 @@
 //! outside the range a polynomial is written for go to the standard library, so every input
 //! gives the standard library's answer to round-off.
 
-use std::f64::consts::{LN_2, LOG2_E, SQRT_2};
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, LN_2, LOG2_E, SQRT_2};
 
 /// The polynomial sin and cos cover |x| ≤ this (the contact angles lie within ±90°).
 const SIN_COS_RANGE: f64 = 1.6;
@@ -19,6 +20,13 @@ const EXP_RANGE: f64 = 700.0;
 /// `LN2_LO` the rest of ln 2 (2.319…e-17 being the error of the f64 `LN_2`).
 const LN2_HI: f64 = f64::from_bits(LN_2.to_bits() & !((1u64 << 12) - 1));
 const LN2_LO: f64 = (LN_2 - LN2_HI) + 2.319_046_813_846_299_6e-17;
+
+/// π/2 − FRAC_PI_2 and π/4 − FRAC_PI_4: what the f64 constants leave out.
+const FRAC_PI_2_LO: f64 = 6.123_233_995_736_766e-17;
+const FRAC_PI_4_LO: f64 = 3.061_616_997_868_383e-17;
+/// tan(π/8) and tan(3π/8): the polynomial atan covers |t| ≤ the first.
+const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
+const TAN_3PI_8: f64 = 2.414_213_562_373_095;
 
 /// 1.5·2⁵²: adding it to an f64 of magnitude below 2⁵¹ rounds it to an integer, which then
 /// sits in the low bits of the sum.
@@ -174,6 +182,95 @@ fn ln_poly<const FUSED: bool>(x: f64) -> f64 {
     );
     let ln_m = fma::<FUSED>(2.0 * s * s2, p, 2.0 * s);
     e * LN2_HI + (ln_m + e * LN2_LO)
+}
+
+/// (asin t − t, t) for |t| ≤ 1/2, to t²⁷ (the fit's error, times t², is below 4e-18), the
+/// first part small beside the second, so that a caller adds it last.
+#[inline(always)]
+fn asin_poly(t: f64) -> (f64, f64) {
+    let y = t * t;
+    // asin t = t + t³·p(t²), p near 1/6 + 3t²/40 + …
+    let p = estrin::<_, false>(
+        y,
+        [
+            0.16666666666666669,
+            0.07499999999998433,
+            0.04464285714635543,
+            0.030381944138531247,
+            0.02237217294214989,
+            0.017352392720869973,
+            0.013971212973552933,
+            0.011479177415184906,
+            0.01032281435018578,
+            0.005457506718640358,
+            0.01740087944269402,
+            -0.014851887071247204,
+            0.028757851367421566,
+        ],
+    );
+    (t * y * p, t)
+}
+
+/// atan t for |t| ≤ tan(π/8), to t²³ (the fit's error, times t², is below 6e-18).
+#[inline(always)]
+fn atan_poly(t: f64) -> f64 {
+    let y = t * t;
+    // atan t = t + t³·p(t²), p near −1/3 + t²/5 − …
+    let p = estrin::<_, false>(
+        y,
+        [
+            -0.3333333333333333,
+            0.1999999999999552,
+            -0.14285714284666542,
+            0.11111111015256361,
+            -0.09090904578123903,
+            0.07692183190826087,
+            -0.06664511447381948,
+            0.0585814891280221,
+            -0.0508544973794026,
+            0.03923165829558719,
+            -0.01917688711906226,
+        ],
+    );
+    t * y * p + t
+}
+
+/// acos x, from asin of |t| ≤ 1/2: acos x = 2·asin √((1 − x)/2) for x ≥ 1/2 (1 − x is exact
+/// there), π/2 − asin x for |x| < 1/2, and π − 2·asin √((1 + x)/2) below; π/2 is added in two
+/// parts so that its rounding is not the result's. Outside [−1, 1], and for NaN, the standard
+/// library's.
+#[inline(always)]
+pub fn acos(x: f64) -> f64 {
+    if x >= 0.5 && x <= 1.0 {
+        let (tail, t) = asin_poly((0.5 * (1.0 - x)).sqrt());
+        2.0 * (t + tail)
+    } else if x.abs() < 0.5 {
+        let (tail, t) = asin_poly(x);
+        FRAC_PI_2 - (t - (FRAC_PI_2_LO - tail))
+    } else if x < -0.5 && x >= -1.0 {
+        let (tail, t) = asin_poly((0.5 * (1.0 + x)).sqrt());
+        2.0 * (FRAC_PI_2 - ((t + tail) - FRAC_PI_2_LO))
+    } else {
+        x.acos()
+    }
+}
+
+/// atan x, from atan of |t| ≤ tan(π/8): atan a = π/4 + atan((a − 1)/(a + 1)) for
+/// tan(π/8) < a ≤ tan(3π/8) and π/2 − atan(1/a) above, for a = |x| and the sign of x. Infinite
+/// and NaN x go to the standard library.
+#[inline(always)]
+pub fn atan(x: f64) -> f64 {
+    let a = x.abs();
+    let value = if a <= TAN_PI_8 {
+        atan_poly(a)
+    } else if a <= TAN_3PI_8 {
+        FRAC_PI_4 + (atan_poly((a - 1.0) / (a + 1.0)) + FRAC_PI_4_LO)
+    } else if a < f64::INFINITY {
+        FRAC_PI_2 - (atan_poly(1.0 / a) - FRAC_PI_2_LO)
+    } else {
+        return x.atan();
+    };
+    value.copysign(x)
 }
 
 /// sin x and cos x.
@@ -343,6 +440,45 @@ mod tests {
         assert_eq!(tanh(-800.0), -1.0);
         assert_eq!(tanh(f64::INFINITY), 1.0);
         assert!(tanh(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn acos_is_within_one_ulp_of_the_standard_library() {
+        let mut worst: f64 = 0.0;
+        for x in points(-1.0, 1.0, 400_000)
+            .chain(points(0.45, 0.55, 50_000))
+            .chain(points(-0.55, -0.45, 50_000))
+            .chain(points(0.999, 1.0, 50_000))
+        {
+            worst = worst.max(ulps(acos(x), x.acos()));
+        }
+        assert!(worst <= 1.0, "{worst}");
+        for x in [-1.0, -0.5, 0.0, 0.5, 1.0] {
+            assert!(ulps(acos(x), x.acos()) <= 1.0, "acos({x})");
+        }
+        assert_eq!(acos(1.0), 0.0);
+        assert!(acos(1.0 + 1e-15).is_nan());
+        assert!(acos(-2.0).is_nan());
+        assert!(acos(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn atan_is_within_one_ulp_of_the_standard_library() {
+        let mut worst: f64 = 0.0;
+        for x in points(-40.0, 40.0, 400_000)
+            .chain(points(-3.0, 3.0, 200_000))
+            .chain((-300..300).map(|e| 1.37 * 2f64.powi(e)))
+        {
+            worst = worst.max(ulps(atan(x), x.atan()));
+        }
+        assert!(worst <= 1.0, "{worst}");
+        for x in [0.0, -0.0, 1.0, -1.0, TAN_PI_8, TAN_3PI_8, 1e300] {
+            assert!(ulps(atan(x), x.atan()) <= 1.0, "atan({x})");
+        }
+        assert!(atan(-0.0).is_sign_negative());
+        assert_eq!(atan(f64::INFINITY), FRAC_PI_2);
+        assert_eq!(atan(f64::NEG_INFINITY), -FRAC_PI_2);
+        assert!(atan(f64::NAN).is_nan());
     }
 
     /// `each` on the one-element block [x], with and without fused multiply–adds.

@@ -21,7 +21,7 @@ use super::validate::{Bound, Checker, Code, FieldError, ValidScenario, Validatio
 
 /// Version of the model's numbers: bump it whenever a change alters any result (the golden test
 /// `tests/golden.rs` fails until you do). Results are cached per model version.
-pub const MODEL_VERSION: &str = "2026.12.5";
+pub const MODEL_VERSION: &str = "2026.12.6";
 /// Version of the JSON contract (request and result shapes).
 pub const SCHEMA_VERSION: &str = "1.0.0";
 /// The default interval of the recorded time series.

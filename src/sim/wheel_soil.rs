@@ -182,7 +182,7 @@ impl ShearForm {
         // Both ends below the level: j rises above it only around its maximum, cos ϑ* = −q/w.
         let c = -self.q / self.w;
         if c.abs() < 1.0 {
-            let top = c.acos();
+            let top = fastmath::acos(c);
             let g_top = g(top, (1.0 - c * c).sqrt());
             if lo.0 < top && top < hi.0 && g_top > 0.0 {
                 return (
@@ -230,7 +230,7 @@ impl ShearForm {
 /// Entry angle ϑ_e for a sinkage coordinate `h` < 0 (MODEL §4.2).
 #[inline(always)]
 pub fn entry_angle(h: f64, radius: f64) -> f64 {
-    (((radius + h.max(-radius)) / radius).acos()).min(89.0 * DEG)
+    fastmath::acos((radius + h.max(-radius)) / radius).min(89.0 * DEG)
 }
 
 /// Angle of maximum normal stress ϑ_m and the blend weight C_0 (MODEL §4.3).
@@ -243,7 +243,7 @@ fn theta_m(slip: f64, entry_angle: f64, beta0: f64, k: &TireConstants) -> (f64, 
         return (slip_value, 1.0);
     }
     let a = beta0 / (1.0 + beta1);
-    let skid_value = (2.0 * (-a + (a * a + (1.0 - beta1) / (1.0 + beta1)).sqrt()).atan())
+    let skid_value = (2.0 * fastmath::atan(-a + (a * a + (1.0 - beta1) / (1.0 + beta1)).sqrt()))
         .min(k.theta_m_max * entry_angle);
     let base = slip / k.slip_tolerance + 1.0;
     let c_blend = if k.blend_exponent == 3.0 {
@@ -340,7 +340,7 @@ impl Profile {
         let p = self;
         let slow = 0.3 / 3.6;
         if speed < slow {
-            let angle = ratio.atan();
+            let angle = fastmath::atan(ratio);
             let clamped = if angle.is_nan() {
                 p.entry_angle
             } else {
@@ -361,7 +361,7 @@ impl Profile {
         }
         let cos = 1.0 / (1.0 + ratio * ratio).sqrt();
         let psi = match angles {
-            Angles::Full => ratio.atan().max(p.exit_angle).min(p.entry_angle),
+            Angles::Full => fastmath::atan(ratio).max(p.exit_angle).min(p.entry_angle),
             Angles::SinCosOnly => f64::NAN,
         };
         (psi, (ratio * cos, cos))
@@ -469,8 +469,8 @@ impl Profile {
             // clamp level at one node of a side, τ = −τ_max at all of them (MODEL §4.8): 4 (any
             // value above 2) gives exactly that τ, and stands in for the exponential, which
             // may be out of range there.
-            let (f, r) = (layout.first_front, layout.first_rear);
-            let clamped_front = self.shear_front.at(n.theta[f], n.sin[f]) < level;
+            let r = layout.first_rear;
+            let clamped_front = self.shear_front.at(n.theta[0], n.sin[0]) < level;
             let clamped_rear = self.shear_rear.at(n.theta[r], n.sin[r]) < level;
             let mut decay = [0.0; M];
             for k in 0..M {
@@ -555,13 +555,12 @@ const BLOCK: usize = 12;
 
 /// How the lanes of a block of Gauss nodes are laid out: which lanes hold rear-region images
 /// (the others front nodes), which front lane each of the `S` lanes of σ is computed from, and
-/// which σ lane each lane uses (a rear image shares its front node's σ).
+/// which σ lane each lane uses (a rear image shares its front node's σ). Lane 0 is a front lane.
 struct Layout<const M: usize, const S: usize> {
     rear: [bool; M],
     front_of_sigma: [usize; S],
     sigma_of: [usize; M],
-    /// The first front lane and the first rear lane.
-    first_front: usize,
+    /// The first rear lane.
     first_rear: usize,
 }
 
@@ -572,7 +571,6 @@ const FOUR: Layout<8, 4> = Layout {
     rear: [false, false, false, false, true, true, true, true],
     front_of_sigma: [0, 1, 2, 3],
     sigma_of: [0, 1, 2, 3, 0, 1, 2, 3],
-    first_front: 0,
     first_rear: 4,
 };
 
@@ -584,7 +582,6 @@ const SIX: Layout<12, 8> = Layout {
     ],
     front_of_sigma: [0, 1, 2, 3, 8, 9, 8, 9],
     sigma_of: [0, 1, 2, 3, 0, 1, 2, 3, 4, 5, 6, 7],
-    first_front: 0,
     first_rear: 4,
 };
 
@@ -776,6 +773,8 @@ impl<const M: usize> NodeBlock<M> {
         per_block: usize,
         layout: &Layout<M, S>,
     ) -> Vec<NodeBlock<M>> {
+        // The k-th front lane holds node k; a rear lane, the node of its σ's front lane.
+        let fronts: Vec<usize> = (0..M).filter(|&k| !layout.rear[k]).collect();
         nodes
             .chunks(per_block)
             .map(|chunk| {
@@ -783,8 +782,6 @@ impl<const M: usize> NodeBlock<M> {
                     g: [0.0; M],
                     h: [0.0; M],
                 };
-                // The k-th front lane holds node k; a rear lane, the node of its σ's front lane.
-                let fronts: Vec<usize> = (0..M).filter(|&k| !layout.rear[k]).collect();
                 for k in 0..M {
                     let front = if layout.rear[k] {
                         layout.front_of_sigma[layout.sigma_of[k]]
