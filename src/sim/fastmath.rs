@@ -1,10 +1,11 @@
-//! sin/cos, exp and ln as short polynomials (and tanh from exp), for the quadrature nodes of the contact integrals
-//! (MODEL §4.5–4.8), which need some forty of them per tire and step; acos and atan the same way,
-//! for the entry angle and the angles of maximum stress and of application (MODEL §4.2–4.3, 4.9). Each is a near-minimax
-//! polynomial (a Chebyshev fit, after a range reduction for exp and ln; the coefficients and the
-//! fits' errors are printed by `tools/fastmath_coefficients.py`), good to a unit or two in the
-//! last place (the cosine near ±π/2: in absolute terms; the tests bound the error against the
-//! standard library), and free of branches and table look-ups: the `_each` forms run over a
+//! sin/cos, exp and ln as short polynomials (and tanh from exp), for the quadrature nodes of the
+//! contact integrals (MODEL §4.5–4.8), which need some forty of them per tire and step; acos and
+//! atan the same way, for the entry angle and the angles of maximum stress and of application
+//! (MODEL §4.2–4.3, 4.9), a few per tire and step. Each is a near-minimax polynomial (a Chebyshev
+//! fit, after a range reduction for exp, ln, acos and atan; the coefficients and the fits' errors
+//! are printed by `tools/fastmath_coefficients.py`), good to a unit or two in the last place (the
+//! cosine near ±π/2: in absolute terms; the tests bound the error against the standard library).
+//! sin/cos, exp and ln are free of branches and table look-ups: the `_each` forms run over a
 //! whole block of nodes, with fused multiply–adds, and compile to vector instructions. Arguments
 //! outside the range a polynomial is written for go to the standard library, so every input
 //! gives the standard library's answer to round-off.
