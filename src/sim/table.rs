@@ -9,6 +9,10 @@ struct Breaks {
     x: Vec<f64>,
     /// 1/(x_{i+1} − x_i) of each segment.
     inv_width: Vec<f64>,
+    /// The ends of the x each segment is used for: x_i and x_{i+1}, but −∞ for the first and +∞
+    /// for the last, which extrapolate.
+    lower: Vec<f64>,
+    upper: Vec<f64>,
     bucket_start: Vec<usize>,
     inv_bucket: f64,
 }
@@ -28,9 +32,15 @@ impl Breaks {
             })
             .collect();
         let inv_width = x.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
+        let mut lower = x[..n - 1].to_vec();
+        let mut upper = x[1..].to_vec();
+        lower[0] = f64::NEG_INFINITY;
+        upper[n - 2] = f64::INFINITY;
         Breaks {
             x,
             inv_width,
+            lower,
+            upper,
             bucket_start,
             inv_bucket,
         }
@@ -63,9 +73,8 @@ impl Breaks {
     /// segment found in it: the same segment as the search finds.
     #[inline(always)]
     fn locate_from(&self, x: f64, hint: &mut usize) -> (usize, f64) {
-        let last = self.x.len() - 2;
         let h = *hint;
-        let fits = h <= last && (h == 0 || x >= self.x[h]) && (h == last || x < self.x[h + 1]);
+        let fits = h < self.lower.len() && x >= self.lower[h] && x < self.upper[h];
         let i = if fits { h } else { self.segment(x) };
         *hint = i;
         (i, (x - self.x[i]) * self.inv_width[i])
@@ -94,7 +103,7 @@ impl Table1 {
     }
 
     /// `eval`, trying the segment in `hint` first and leaving the one used there.
-    #[inline]
+    #[inline(always)]
     pub fn eval_from(&self, x: f64, hint: &mut usize) -> f64 {
         let (i, t) = self.x.locate_from(x, hint);
         self.y[i] + t * (self.y[i + 1] - self.y[i])
@@ -137,7 +146,7 @@ impl Table2 {
     }
 
     /// `eval`, trying the segments in `hint` first and leaving the ones used there.
-    #[inline]
+    #[inline(always)]
     pub fn eval_from(&self, x: f64, y: f64, hint: &mut (usize, usize)) -> f64 {
         let (i, tx) = self.x.locate_from(x, &mut hint.0);
         let (j, ty) = self.y.locate_from(y, &mut hint.1);
